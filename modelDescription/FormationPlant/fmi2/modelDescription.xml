@@ -1,0 +1,289 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="FormationPlant" guid="{3f5d9d6e-c89b-5cd7-476f-773edffef29c}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="FormationPlant" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"/>
+  <UnitDefinitions>
+    <Unit name="1"/>
+    <Unit name="C/kg"><BaseUnit kg="-1" s="1" A="1"/></Unit>
+    <Unit name="T"><BaseUnit kg="1" s="-2" A="-1"/></Unit>
+    <Unit name="m"><BaseUnit m="1"/></Unit>
+    <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
+    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
+    <Unit name="m3/s2"><BaseUnit m="3" s="-2"/></Unit>
+    <Unit name="rad"><BaseUnit rad="1"/></Unit>
+    <Unit name="rad/s"><BaseUnit rad="1" s="-1"/></Unit>
+    <Unit name="s"><BaseUnit s="1"/></Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Initialization, impulses and other events"/>
+    <Category name="logStatusWarning" description="Messages with status fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Messages with status fmi2Discard"/>
+    <Category name="logStatusError" description="Messages with status fmi2Error"/>
+    <Category name="logStatusFatal" description="Messages with status fmi2Fatal"/>
+    <Category name="logAll" description="All messages"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="5944.0" stepSize="1.0"/>
+  <ModelVariables>
+    <ScalarVariable name="chief_a" valueReference="0" description="Chief initial semimajor axis" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="7092000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="chief_e" valueReference="1" description="Chief initial eccentricity (0 &lt;= e &lt; 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" max="1.0" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="chief_i" valueReference="2" description="Chief initial inclination" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" min="0.0" max="3.141592653589793" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="chief_raan" valueReference="3" description="Chief initial right ascension of the ascending node" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.7853981633974483"/>
+    </ScalarVariable>
+    <ScalarVariable name="chief_argp" valueReference="4" description="Chief initial argument of perigee" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.7853981633974483"/>
+    </ScalarVariable>
+    <ScalarVariable name="chief_M0" valueReference="5" description="Chief mean anomaly at the start time (0: the run starts at perigee passage)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="deputy_rho0_x" valueReference="6" description="Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal), x component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="deputy_rho0_y" valueReference="7" description="Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal), y component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="deputy_rho0_z" valueReference="8" description="Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal), z component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1818.181818181818"/>
+    </ScalarVariable>
+    <ScalarVariable name="deputy_rhodot0_x" valueReference="9" description="Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b), x component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="deputy_rhodot0_y" valueReference="10" description="Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b), y component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" start="-2.4789898282681544"/>
+    </ScalarVariable>
+    <ScalarVariable name="deputy_rhodot0_z" valueReference="11" description="Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b), z component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="mu" valueReference="12" description="Earth gravitational parameter" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m3/s2" start="398600000000000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="R_e" valueReference="13" description="Earth equatorial radius (J2 reference radius and surface for the perigee check)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="6378000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="J2" valueReference="14" description="Second zonal harmonic of the Earth's gravity field" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.001083"/>
+    </ScalarVariable>
+    <ScalarVariable name="omega_E" valueReference="15" description="Earth rotation rate (field co-rotation and v_rel = v - omega_E x r)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" start="7.2921159e-5"/>
+    </ScalarVariable>
+    <ScalarVariable name="B0" valueReference="16" description="Dipole field strength at the magnetic equator on the reference sphere (default DGRF 1975: 30696 nT)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="T" start="3.0696e-5"/>
+    </ScalarVariable>
+    <ScalarVariable name="R_B" valueReference="17" description="Reference radius of the dipole field (IGRF: 6371.2 km)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="6371200.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dipole_coelevation" valueReference="18" description="Coelevation of the dipole axis (southern-pointing, direction of g11, h11, g10) in the Earth-fixed frame (DGRF 1975: 168.7 deg)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="2.9443704481144337"/>
+    </ScalarVariable>
+    <ScalarVariable name="dipole_longitude" valueReference="19" description="East longitude of the dipole axis in the Earth-fixed frame (DGRF 1975: 109.5 deg)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="1.911135530933791"/>
+    </ScalarVariable>
+    <ScalarVariable name="greenwich_angle0" valueReference="20" description="Greenwich sidereal angle at t = 0" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="enable_J2" valueReference="21" description="Include the J2 perturbation on chief and deputy" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="enable_lorentz" valueReference="22" description="Include the Lorentz force on the charged deputy" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="integrator" valueReference="23" description="Integration method: 0 = fixed-step RK4 (step rk4_step), 1 = adaptive DOP853 (rel_tol, abs_tol)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="rk4_step" valueReference="24" description="Maximum RK4 step; each communication step is cut into equal substeps no longer than this" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="rel_tol" valueReference="25" description="DOP853 relative tolerance" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1e-12"/>
+    </ScalarVariable>
+    <ScalarVariable name="abs_tol" valueReference="26" description="DOP853 absolute tolerance (applies to m and m/s state components)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1e-6"/>
+    </ScalarVariable>
+    <ScalarVariable name="q_m" valueReference="27" description="Deputy specific charge q/m, held constant over the communication step" causality="input" variability="continuous">
+      <Real unit="C/kg" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dv_x" valueReference="28" description="Impulse delta-v in the chief's Hill frame, applied once at the start of the step in which impulse_count changes, x component" causality="input" variability="discrete">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dv_y" valueReference="29" description="Impulse delta-v in the chief's Hill frame, applied once at the start of the step in which impulse_count changes, y component" causality="input" variability="discrete">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dv_z" valueReference="30" description="Impulse delta-v in the chief's Hill frame, applied once at the start of the step in which impulse_count changes, z component" causality="input" variability="discrete">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="impulse_count" valueReference="31" description="Impulse counter: when it differs from the value at the last applied impulse, dv is applied once at the start of the next step" causality="input" variability="discrete">
+      <Integer start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="rho_x" valueReference="32" description="Deputy position relative to the chief, Hill frame (eq. 5a), x component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="rho_y" valueReference="33" description="Deputy position relative to the chief, Hill frame (eq. 5a), y component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="rho_z" valueReference="34" description="Deputy position relative to the chief, Hill frame (eq. 5a), z component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="rhodot_x" valueReference="35" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), x component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="rhodot_y" valueReference="36" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), y component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="rhodot_z" valueReference="37" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), z component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="r_c_x" valueReference="38" description="Chief position, ECI, x component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="r_c_y" valueReference="39" description="Chief position, ECI, y component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="r_c_z" valueReference="40" description="Chief position, ECI, z component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_c_x" valueReference="41" description="Chief velocity, ECI, x component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_c_y" valueReference="42" description="Chief velocity, ECI, y component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_c_z" valueReference="43" description="Chief velocity, ECI, z component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="r_d_x" valueReference="44" description="Deputy position, ECI, x component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="r_d_y" valueReference="45" description="Deputy position, ECI, y component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="r_d_z" valueReference="46" description="Deputy position, ECI, z component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_d_x" valueReference="47" description="Deputy velocity, ECI, x component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_d_y" valueReference="48" description="Deputy velocity, ECI, y component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_d_z" valueReference="49" description="Deputy velocity, ECI, z component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="chief_osc_a" valueReference="50" description="Chief osculating semimajor axis" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="chief_osc_e" valueReference="51" description="Chief osculating eccentricity" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="chief_osc_i" valueReference="52" description="Chief osculating inclination" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="chief_osc_raan" valueReference="53" description="Chief osculating right ascension of the ascending node (0 for an equatorial orbit)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="chief_osc_argp" valueReference="54" description="Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="chief_true_anomaly" valueReference="55" description="Chief osculating true anomaly" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="B_x" valueReference="56" description="Geomagnetic field at the deputy, ECI, x component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="T"/>
+    </ScalarVariable>
+    <ScalarVariable name="B_y" valueReference="57" description="Geomagnetic field at the deputy, ECI, y component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="T"/>
+    </ScalarVariable>
+    <ScalarVariable name="B_z" valueReference="58" description="Geomagnetic field at the deputy, ECI, z component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="T"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_L_x" valueReference="59" description="Lorentz acceleration on the deputy for the current q_m, ECI, x component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_L_y" valueReference="60" description="Lorentz acceleration on the deputy for the current q_m, ECI, y component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_L_z" valueReference="61" description="Lorentz acceleration on the deputy for the current q_m, ECI, z component" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <ScalarVariable name="dv_total" valueReference="62" description="Sum of the magnitudes of the impulses applied so far" causality="output" variability="discrete" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="impulses_applied" valueReference="63" description="Number of impulses applied so far" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="33" dependencies=""/>
+      <Unknown index="34" dependencies=""/>
+      <Unknown index="35" dependencies=""/>
+      <Unknown index="36" dependencies=""/>
+      <Unknown index="37" dependencies=""/>
+      <Unknown index="38" dependencies=""/>
+      <Unknown index="39" dependencies=""/>
+      <Unknown index="40" dependencies=""/>
+      <Unknown index="41" dependencies=""/>
+      <Unknown index="42" dependencies=""/>
+      <Unknown index="43" dependencies=""/>
+      <Unknown index="44" dependencies=""/>
+      <Unknown index="45" dependencies=""/>
+      <Unknown index="46" dependencies=""/>
+      <Unknown index="47" dependencies=""/>
+      <Unknown index="48" dependencies=""/>
+      <Unknown index="49" dependencies=""/>
+      <Unknown index="50" dependencies=""/>
+      <Unknown index="51" dependencies=""/>
+      <Unknown index="52" dependencies=""/>
+      <Unknown index="53" dependencies=""/>
+      <Unknown index="54" dependencies=""/>
+      <Unknown index="55" dependencies=""/>
+      <Unknown index="56" dependencies=""/>
+      <Unknown index="57" dependencies=""/>
+      <Unknown index="58" dependencies=""/>
+      <Unknown index="59" dependencies=""/>
+      <Unknown index="60" dependencies="28"/>
+      <Unknown index="61" dependencies="28"/>
+      <Unknown index="62" dependencies="28"/>
+      <Unknown index="63" dependencies=""/>
+      <Unknown index="64" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+      <Unknown index="37"/>
+      <Unknown index="38"/>
+      <Unknown index="39"/>
+      <Unknown index="40"/>
+      <Unknown index="41"/>
+      <Unknown index="42"/>
+      <Unknown index="43"/>
+      <Unknown index="44"/>
+      <Unknown index="45"/>
+      <Unknown index="46"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
+      <Unknown index="50"/>
+      <Unknown index="51"/>
+      <Unknown index="52"/>
+      <Unknown index="53"/>
+      <Unknown index="54"/>
+      <Unknown index="55"/>
+      <Unknown index="56"/>
+      <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

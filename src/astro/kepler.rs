@@ -1,0 +1,216 @@
+//! Classical orbital elements, Kepler's equation and the conversions to and from an ECI state.
+
+use nalgebra::{Matrix3, Vector3};
+use std::f64::consts::TAU;
+
+/// Classical orbital elements of an ellipse (0 <= e < 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Elements {
+    /// Semimajor axis a [m].
+    pub a: f64,
+    /// Eccentricity e [-].
+    pub e: f64,
+    /// Inclination i [rad].
+    pub i: f64,
+    /// Right ascension of the ascending node Ω [rad].
+    pub raan: f64,
+    /// Argument of periapsis ω [rad].
+    pub argp: f64,
+    /// True anomaly θ [rad].
+    pub nu: f64,
+}
+
+/// Eccentricity and inclination below which ω and Ω are undefined and set by convention
+/// (Ω = 0 for equatorial orbits, ω = 0 for circular ones; the angle then moves into ω or ν).
+pub const SINGULAR_TOL: f64 = 1e-11;
+
+/// Wraps an angle into [0, 2π).
+pub fn wrap_two_pi(x: f64) -> f64 {
+    let y = x.rem_euclid(TAU);
+    if y >= TAU { 0.0 } else { y }
+}
+
+/// Mean motion n = sqrt(μ/a³) [rad/s].
+pub fn mean_motion(mu: f64, a: f64) -> f64 {
+    (mu / (a * a * a)).sqrt()
+}
+
+/// Orbital period T = 2π/n [s].
+pub fn period(mu: f64, a: f64) -> f64 {
+    TAU / mean_motion(mu, a)
+}
+
+/// Solves Kepler's equation M = E − e sin E for the eccentric anomaly E, for 0 <= e < 1.
+///
+/// Newton's method from Danby's starter E0 = M + 0.85 e sign(sin M), safeguarded by bisection
+/// on [M − e, M + e] (where the root always lies), so it converges for every e < 1.
+pub fn eccentric_anomaly(mean_anomaly: f64, e: f64) -> f64 {
+    let m = mean_anomaly.rem_euclid(TAU);
+    if e == 0.0 {
+        return m;
+    }
+    let (mut lo, mut hi) = (m - e, m + e);
+    let mut ecc = m + 0.85 * e * m.sin().signum();
+    for _ in 0..60 {
+        let f = ecc - e * ecc.sin() - m;
+        if f > 0.0 {
+            hi = ecc;
+        } else {
+            lo = ecc;
+        }
+        let step = f / (1.0 - e * ecc.cos());
+        let mut next = ecc - step;
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - ecc).abs() <= 4.0 * f64::EPSILON * (1.0 + next.abs()) {
+            return next;
+        }
+        ecc = next;
+    }
+    ecc
+}
+
+/// True anomaly θ from the eccentric anomaly E.
+pub fn true_from_eccentric(ecc: f64, e: f64) -> f64 {
+    let (s, c) = (ecc * 0.5).sin_cos();
+    2.0 * ((1.0 + e).sqrt() * s).atan2((1.0 - e).sqrt() * c)
+}
+
+/// Eccentric anomaly E from the true anomaly θ.
+pub fn eccentric_from_true(nu: f64, e: f64) -> f64 {
+    let (s, c) = (nu * 0.5).sin_cos();
+    2.0 * ((1.0 - e).sqrt() * s).atan2((1.0 + e).sqrt() * c)
+}
+
+/// True anomaly at mean anomaly M (Kepler's equation solved, then E -> θ).
+pub fn true_from_mean(mean_anomaly: f64, e: f64) -> f64 {
+    true_from_eccentric(eccentric_anomaly(mean_anomaly, e), e)
+}
+
+/// Mean anomaly M = E − e sin E from the true anomaly.
+pub fn mean_from_true(nu: f64, e: f64) -> f64 {
+    let ecc = eccentric_from_true(nu, e);
+    ecc - e * ecc.sin()
+}
+
+/// Rotation from the perifocal frame F_P to ECI: C_GP = R3(−Ω) R1(−i) R3(−ω).
+pub fn perifocal_to_eci(raan: f64, i: f64, argp: f64) -> Matrix3<f64> {
+    let (so, co) = raan.sin_cos();
+    let (si, ci) = i.sin_cos();
+    let (sw, cw) = argp.sin_cos();
+    Matrix3::new(
+        co * cw - so * sw * ci,
+        -co * sw - so * cw * ci,
+        so * si,
+        so * cw + co * sw * ci,
+        -so * sw + co * cw * ci,
+        -co * si,
+        sw * si,
+        cw * si,
+        ci,
+    )
+}
+
+/// ECI position and velocity from classical elements (perifocal state rotated by C_GP).
+pub fn elements_to_state(mu: f64, el: &Elements) -> (Vector3<f64>, Vector3<f64>) {
+    let p = el.a * (1.0 - el.e * el.e);
+    let (s, c) = el.nu.sin_cos();
+    let r = p / (1.0 + el.e * c);
+    let vk = (mu / p).sqrt();
+    let r_p = Vector3::new(r * c, r * s, 0.0);
+    let v_p = Vector3::new(-vk * s, vk * (el.e + c), 0.0);
+    let rot = perifocal_to_eci(el.raan, el.i, el.argp);
+    (rot * r_p, rot * v_p)
+}
+
+/// Osculating classical elements from an ECI state (bound orbits).
+///
+/// Conventions at the singular points: for i < [`SINGULAR_TOL`] Ω = 0 and ω is measured from the
+/// ECI 1-axis; for e < [`SINGULAR_TOL`] ω = 0 and θ is the argument of latitude (or true longitude).
+pub fn state_to_elements(mu: f64, r: &Vector3<f64>, v: &Vector3<f64>) -> Elements {
+    let h = r.cross(v);
+    let rn = r.norm();
+    let hn = h.norm();
+    let energy = 0.5 * v.norm_squared() - mu / rn;
+    let a = -mu / (2.0 * energy);
+    let e_vec = v.cross(&h) / mu - r / rn;
+    let e = e_vec.norm();
+    let i = (h.z / hn).clamp(-1.0, 1.0).acos();
+    let node = Vector3::new(-h.y, h.x, 0.0);
+    let nn = node.norm();
+    let equatorial = nn <= SINGULAR_TOL * hn;
+    let raan = if equatorial { 0.0 } else { wrap_two_pi(node.y.atan2(node.x)) };
+    // In-plane basis: x toward the node (or the ECI 1-axis), y = h × x.
+    let hhat = h / hn;
+    let x_ref = if equatorial { Vector3::x() } else { node / nn };
+    let y_ref = hhat.cross(&x_ref);
+    let angle = |u: &Vector3<f64>| wrap_two_pi(u.dot(&y_ref).atan2(u.dot(&x_ref)));
+    let (argp, nu) = if e <= SINGULAR_TOL {
+        (0.0, angle(r))
+    } else {
+        let argp = angle(&e_vec);
+        let nu = wrap_two_pi(angle(r) - argp);
+        (argp, nu)
+    };
+    Elements { a, e, i, raan, argp, nu }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::astro::constants::MU_EARTH;
+
+    #[test]
+    fn kepler_equation_residual_is_tiny_for_all_eccentricities() {
+        for &e in &[0.0, 1e-6, 0.1, 0.5, 0.9, 0.99, 0.999_999] {
+            for k in 0..200 {
+                let m = -7.0 + k as f64 * 0.07;
+                let ecc = eccentric_anomaly(m, e);
+                let resid = ecc - e * ecc.sin() - m.rem_euclid(TAU);
+                assert!(resid.abs() < 1e-13, "e={e} M={m} residual {resid}");
+            }
+        }
+    }
+
+    #[test]
+    fn elements_state_round_trip() {
+        let el = Elements { a: 7.092e6, e: 0.1, i: 0.7, raan: 0.4, argp: 2.1, nu: 4.0 };
+        let (r, v) = elements_to_state(MU_EARTH, &el);
+        let back = state_to_elements(MU_EARTH, &r, &v);
+        assert!((back.a - el.a).abs() < 1e-6);
+        for (x, y) in
+            [(back.e, el.e), (back.i, el.i), (back.raan, el.raan), (back.argp, el.argp), (back.nu, el.nu)]
+        {
+            assert!((x - y).abs() < 1e-10, "{x} vs {y}");
+        }
+    }
+
+    #[test]
+    fn equatorial_orbit_keeps_longitude_of_periapsis() {
+        let el = Elements {
+            a: 7.092e6,
+            e: 0.1,
+            i: 0.0,
+            raan: 0.25 * std::f64::consts::PI,
+            argp: 0.25 * std::f64::consts::PI,
+            nu: 1.0,
+        };
+        let (r, v) = elements_to_state(MU_EARTH, &el);
+        let back = state_to_elements(MU_EARTH, &r, &v);
+        assert_eq!(back.raan, 0.0);
+        assert!((back.argp - 0.5 * std::f64::consts::PI).abs() < 1e-12);
+        assert!((back.nu - 1.0).abs() < 1e-10);
+    }
+
+    #[test]
+    fn true_mean_anomaly_inverse() {
+        for &e in &[0.0, 0.05, 0.1, 0.7] {
+            for k in 0..50 {
+                let nu = k as f64 * 0.12;
+                let back = true_from_mean(mean_from_true(nu, e), e);
+                assert!((wrap_two_pi(back) - wrap_two_pi(nu)).abs() < 1e-12);
+            }
+        }
+    }
+}

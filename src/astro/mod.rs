@@ -1,0 +1,8 @@
+//! Orbital mechanics: pure functions on nalgebra types, no state.
+
+pub mod constants;
+pub mod gravity;
+pub mod hill_frame;
+pub mod kepler;
+pub mod lorentz;
+pub mod magnetic_field;

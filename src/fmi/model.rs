@@ -1,0 +1,276 @@
+//! The `Model` trait every FMU model implements, and its variable table: the single source of
+//! truth for value references, the modelDescription and get/set dispatch.
+//!
+//! Nothing here is FMI-version specific: the FMI 2.0 layer (and later FMI 3.0) is written over it.
+
+use super::bytes::{ByteReader, ByteWriter};
+
+/// Causality of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    /// Fixed before the run (set before or during initialization).
+    Parameter,
+    /// Set by the master at communication points.
+    Input,
+    /// Computed by the model.
+    Output,
+}
+
+/// Which inputs an output depends on at the same communication point (direct feedthrough).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Feedthrough {
+    /// Depends on the model's internal state only.
+    None,
+    /// Depends on these inputs (by name).
+    Inputs(&'static [&'static str]),
+    /// Depends on every input.
+    All,
+}
+
+/// Getter of a Real variable: component `usize` of the quantity.
+pub type GetReal<M> = fn(&M, usize) -> f64;
+/// Setter of a Real variable.
+pub type SetReal<M> = fn(&mut M, usize, f64);
+/// Getter of an Integer or Boolean variable.
+pub type GetInt<M> = fn(&M) -> i64;
+/// Setter of an Integer or Boolean variable.
+pub type SetInt<M> = fn(&mut M, i64);
+
+/// Type-specific part of a variable.
+pub enum Kind<M> {
+    /// fmi2Real / fmi3Float64.
+    Real {
+        unit: &'static str,
+        min: Option<f64>,
+        max: Option<f64>,
+        get: GetReal<M>,
+        set: Option<SetReal<M>>,
+        index: usize,
+    },
+    /// fmi2Integer / fmi3Int32.
+    Integer { min: Option<i64>, max: Option<i64>, get: GetInt<M>, set: Option<SetInt<M>> },
+    /// fmi2Boolean / fmi3Boolean.
+    Boolean { get: GetInt<M>, set: Option<SetInt<M>> },
+}
+
+/// Base type of a variable, for type-checked access by value reference.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BaseType {
+    /// Real.
+    Real,
+    /// Integer.
+    Integer,
+    /// Boolean.
+    Boolean,
+}
+
+/// One scalar variable. Its value reference is its position in the table.
+pub struct Variable<M> {
+    /// Name as it appears in the modelDescription.
+    pub name: String,
+    /// One-line description with the meaning and frame.
+    pub description: String,
+    /// Causality.
+    pub causality: Causality,
+    /// Continuous (Real inputs and outputs) or discrete.
+    pub discrete: bool,
+    /// For outputs: which inputs feed through.
+    pub feedthrough: Feedthrough,
+    /// Type, unit, range and accessors.
+    pub kind: Kind<M>,
+}
+
+impl<M> Variable<M> {
+    /// Base type of the variable.
+    pub fn base_type(&self) -> BaseType {
+        match self.kind {
+            Kind::Real { .. } => BaseType::Real,
+            Kind::Integer { .. } => BaseType::Integer,
+            Kind::Boolean { .. } => BaseType::Boolean,
+        }
+    }
+}
+
+/// Default experiment written into the modelDescription.
+#[derive(Clone, Copy, Debug)]
+pub struct DefaultExperiment {
+    /// Start time [s].
+    pub start: f64,
+    /// Stop time [s].
+    pub stop: f64,
+    /// Communication step [s].
+    pub step: f64,
+}
+
+/// A co-simulation model: plain Rust, no FFI. The FMI layer drives it through this trait.
+pub trait Model: Sized + Send + 'static {
+    /// modelIdentifier (also the shared library's file name inside the FMU).
+    const IDENTIFIER: &'static str;
+    /// One-line description of the model.
+    const DESCRIPTION: &'static str;
+    /// Default experiment.
+    const EXPERIMENT: DefaultExperiment;
+
+    /// A model with every parameter and input at its start value.
+    fn new() -> Self;
+    /// The variable table (built once).
+    fn variables() -> &'static [Variable<Self>];
+    /// Validates the parameters and prepares the run starting at `start_time`. Errors name the
+    /// offending variable.
+    fn initialize(&mut self, start_time: f64) -> Result<(), String>;
+    /// Advances from t to t + h with the current inputs.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String>;
+    /// Recomputes outputs after inputs or the state changed (called lazily before a get).
+    fn update_outputs(&mut self) {}
+    /// Time of the next event the model wants a communication point at (e.g. an impulse), if any.
+    fn next_event_time(&self) -> Option<f64> {
+        None
+    }
+    /// Writes the internal state that the parameters and inputs do not determine.
+    fn save_internal(&self, w: &mut ByteWriter);
+    /// Restores what `save_internal` wrote (parameters and inputs are already set).
+    fn load_internal(&mut self, r: &mut ByteReader) -> Result<(), String>;
+}
+
+/// Builds a variable table with the naming and description conventions of the project.
+pub struct Table<M> {
+    vars: Vec<Variable<M>>,
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+impl<M> Default for Table<M> {
+    fn default() -> Self {
+        Self { vars: Vec::new() }
+    }
+}
+
+impl<M> Table<M> {
+    /// The finished table.
+    pub fn build(self) -> Vec<Variable<M>> {
+        self.vars
+    }
+
+    fn push(
+        &mut self,
+        name: String,
+        description: String,
+        causality: Causality,
+        discrete: bool,
+        kind: Kind<M>,
+    ) {
+        assert!(self.vars.iter().all(|v| v.name != name), "duplicate variable {name}");
+        self.vars.push(Variable {
+            name,
+            description,
+            causality,
+            discrete,
+            feedthrough: Feedthrough::None,
+            kind,
+        });
+    }
+
+    /// A Real parameter with optional range.
+    #[allow(clippy::too_many_arguments)]
+    pub fn real_param(
+        &mut self,
+        name: &str,
+        unit: &'static str,
+        description: &str,
+        min: Option<f64>,
+        max: Option<f64>,
+        get: GetReal<M>,
+        set: SetReal<M>,
+    ) -> &mut Self {
+        let kind = Kind::Real { unit, min, max, get, set: Some(set), index: 0 };
+        self.push(name.into(), description.into(), Causality::Parameter, false, kind);
+        self
+    }
+
+    /// Three Real components `<name>_x/_y/_z` of one vector quantity.
+    #[allow(clippy::too_many_arguments)]
+    pub fn real_vec3(
+        &mut self,
+        name: &str,
+        unit: &'static str,
+        description: &str,
+        causality: Causality,
+        discrete: bool,
+        get: GetReal<M>,
+        set: Option<SetReal<M>>,
+    ) -> &mut Self {
+        for (k, axis) in AXES.iter().enumerate() {
+            let kind = Kind::Real { unit, min: None, max: None, get, set, index: k };
+            self.push(
+                format!("{name}_{axis}"),
+                format!("{description}, {axis} component"),
+                causality,
+                discrete,
+                kind,
+            );
+        }
+        self
+    }
+
+    /// A scalar Real input or output.
+    pub fn real(
+        &mut self,
+        name: &str,
+        unit: &'static str,
+        description: &str,
+        causality: Causality,
+        get: GetReal<M>,
+        set: Option<SetReal<M>>,
+    ) -> &mut Self {
+        let kind = Kind::Real { unit, min: None, max: None, get, set, index: 0 };
+        self.push(name.into(), description.into(), causality, false, kind);
+        self
+    }
+
+    /// An Integer variable.
+    #[allow(clippy::too_many_arguments)]
+    pub fn integer(
+        &mut self,
+        name: &str,
+        description: &str,
+        causality: Causality,
+        min: Option<i64>,
+        max: Option<i64>,
+        get: GetInt<M>,
+        set: Option<SetInt<M>>,
+    ) -> &mut Self {
+        self.push(name.into(), description.into(), causality, true, Kind::Integer { min, max, get, set });
+        self
+    }
+
+    /// A Boolean variable.
+    pub fn boolean(
+        &mut self,
+        name: &str,
+        description: &str,
+        causality: Causality,
+        get: GetInt<M>,
+        set: Option<SetInt<M>>,
+    ) -> &mut Self {
+        self.push(name.into(), description.into(), causality, true, Kind::Boolean { get, set });
+        self
+    }
+
+    /// Marks the variables added last (`count` of them) as discrete-time.
+    pub fn discrete(&mut self, count: usize) -> &mut Self {
+        let n = self.vars.len();
+        for v in &mut self.vars[n - count..] {
+            v.discrete = true;
+        }
+        self
+    }
+
+    /// Declares the feedthrough of the variables added last (`count` of them).
+    pub fn feedthrough(&mut self, count: usize, f: Feedthrough) -> &mut Self {
+        let n = self.vars.len();
+        for v in &mut self.vars[n - count..] {
+            v.feedthrough = f.clone();
+        }
+        self
+    }
+}

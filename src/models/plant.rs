@@ -1,0 +1,326 @@
+//! The formation plant as an FMU model: its variable table and the glue to [`crate::plant`].
+
+use crate::astro::constants::GravityParams;
+use crate::astro::kepler::{self, Elements};
+use crate::astro::magnetic_field::DipoleParams;
+use crate::control::reference;
+use crate::fmi::bytes::{ByteReader, ByteWriter};
+use crate::fmi::model::{Causality, DefaultExperiment, Feedthrough, Model, Table, Variable};
+use crate::plant::dynamics::Forces;
+use crate::plant::integrator::Integrator;
+use crate::plant::{Plant, PlantInputs};
+use nalgebra::Vector3;
+use std::sync::OnceLock;
+
+/// Chief initial orbit: classical elements with the mean anomaly at the start time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChiefOrbit {
+    /// Semimajor axis [m].
+    pub a: f64,
+    /// Eccentricity [-].
+    pub e: f64,
+    /// Inclination [rad].
+    pub i: f64,
+    /// Right ascension of the ascending node [rad].
+    pub raan: f64,
+    /// Argument of perigee [rad].
+    pub argp: f64,
+    /// Mean anomaly at the start time [rad] (0: start at perigee, t0 = time of perigee passage).
+    pub m0: f64,
+}
+
+impl ChiefOrbit {
+    /// Paper 2, Sec. 4.2: a = 7092 km, e = 0.1, i = 0, ω = Ω = π/4, starting at perigee.
+    pub const PAPER2_SEC42: ChiefOrbit = ChiefOrbit {
+        a: 7.092e6,
+        e: 0.1,
+        i: 0.0,
+        raan: std::f64::consts::FRAC_PI_4,
+        argp: std::f64::consts::FRAC_PI_4,
+        m0: 0.0,
+    };
+
+    /// Classical elements at the start (Kepler's equation solved for the true anomaly).
+    pub fn elements(&self) -> Elements {
+        Elements {
+            a: self.a,
+            e: self.e,
+            i: self.i,
+            raan: self.raan,
+            argp: self.argp,
+            nu: kepler::true_from_mean(self.m0, self.e),
+        }
+    }
+
+    /// Checks the orbit is a bound ellipse above the Earth; errors name the variable.
+    pub fn validate(&self, prefix: &str, r_e: f64) -> Result<(), String> {
+        if !(0.0..1.0).contains(&self.e) {
+            return Err(format!("{prefix}e = {} is not an ellipse: 0 <= e < 1 is required", self.e));
+        }
+        if self.a.is_nan() || self.a <= 0.0 {
+            return Err(format!("{prefix}a = {} m must be positive", self.a));
+        }
+        let rp = self.a * (1.0 - self.e);
+        if rp <= r_e {
+            return Err(format!(
+                "{prefix}a = {} m with {prefix}e = {}: perigee radius {rp:.1} m is below the Earth's radius R_e = {r_e} m",
+                self.a, self.e
+            ));
+        }
+        if !(0.0..=std::f64::consts::PI).contains(&self.i) {
+            return Err(format!("{prefix}i = {} rad must lie in [0, pi]", self.i));
+        }
+        Ok(())
+    }
+}
+
+/// Parameters of the plant FMU.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantParams {
+    /// Chief's initial orbit.
+    pub chief: ChiefOrbit,
+    /// Deputy's initial position relative to the chief, Hill frame [m].
+    pub rho0: Vector3<f64>,
+    /// Deputy's initial velocity relative to the chief, Hill frame [m/s].
+    pub rho_dot0: Vector3<f64>,
+    /// Gravity constants.
+    pub gravity: GravityParams,
+    /// Field model.
+    pub field: DipoleParams,
+    /// J2 on.
+    pub j2: bool,
+    /// Lorentz force on.
+    pub lorentz: bool,
+    /// 0: RK4, 1: DOP853.
+    pub integrator: i64,
+    /// RK4 maximum step [s].
+    pub rk4_step: f64,
+    /// DOP853 relative tolerance.
+    pub rel_tol: f64,
+    /// DOP853 absolute tolerance [m, m/s].
+    pub abs_tol: f64,
+}
+
+impl Default for PlantParams {
+    /// Paper 2, Sec. 4.2, the deputy on the 2 km elliptic PCO (eq. 14–15 at θ = 0).
+    fn default() -> Self {
+        let chief = ChiefOrbit::PAPER2_SEC42;
+        let gravity = GravityParams::default();
+        let rp = chief.a * (1.0 - chief.e);
+        let h = (gravity.mu * chief.a * (1.0 - chief.e * chief.e)).sqrt();
+        let (rho0, rho_dot0) = reference::elliptic_pco(2000.0, chief.e, 1.0, 0.0, h / (rp * rp));
+        Self {
+            chief,
+            rho0,
+            rho_dot0,
+            gravity,
+            field: DipoleParams::default(),
+            j2: true,
+            lorentz: true,
+            integrator: 0,
+            rk4_step: 0.1,
+            rel_tol: 1e-12,
+            abs_tol: 1e-6,
+        }
+    }
+}
+
+impl PlantParams {
+    /// Validates every parameter; the error names the variable.
+    pub fn validate(&self) -> Result<(), String> {
+        let g = &self.gravity;
+        let f = &self.field;
+        for (name, v, ok) in [
+            ("mu", g.mu, g.mu > 0.0),
+            ("R_e", g.r_e, g.r_e > 0.0),
+            ("B0", f.b0, f.b0 >= 0.0),
+            ("R_B", f.r_ref, f.r_ref > 0.0),
+            ("rk4_step", self.rk4_step, self.rk4_step > 0.0),
+            ("rel_tol", self.rel_tol, self.rel_tol > 0.0),
+            ("abs_tol", self.abs_tol, self.abs_tol > 0.0),
+        ] {
+            if !ok {
+                return Err(format!("{name} = {v} must be positive"));
+            }
+        }
+        self.chief.validate("chief_", g.r_e)?;
+        if !(0..=1).contains(&self.integrator) {
+            return Err(format!("integrator = {} must be 0 (RK4) or 1 (DOP853)", self.integrator));
+        }
+        Ok(())
+    }
+
+    /// The force model these parameters describe.
+    pub fn forces(&self) -> Forces {
+        Forces { gravity: self.gravity, field: self.field, j2: self.j2, lorentz: self.lorentz }
+    }
+
+    /// The integrator these parameters describe.
+    pub fn integrator(&self) -> Integrator {
+        if self.integrator == 1 {
+            Integrator::Dop853 { rel_tol: self.rel_tol, abs_tol: self.abs_tol }
+        } else {
+            Integrator::Rk4 { step: self.rk4_step }
+        }
+    }
+
+    /// A plant at the initial state these parameters describe.
+    pub fn build(&self, t0: f64) -> Plant {
+        Plant::new(self.forces(), self.integrator(), t0, &self.chief.elements(), &self.rho0, &self.rho_dot0)
+    }
+}
+
+/// Output values, refreshed after every step and input change.
+#[derive(Clone, Copy, Debug, Default)]
+struct Outputs {
+    rho: Vector3<f64>,
+    rho_dot: Vector3<f64>,
+    r_c: Vector3<f64>,
+    v_c: Vector3<f64>,
+    r_d: Vector3<f64>,
+    v_d: Vector3<f64>,
+    osc: [f64; 6],
+    b: Vector3<f64>,
+    f_l: Vector3<f64>,
+}
+
+/// The plant FMU model.
+pub struct PlantModel {
+    /// Parameters.
+    pub p: PlantParams,
+    /// Inputs.
+    pub u: PlantInputs,
+    /// The plant, once initialized.
+    pub plant: Option<Plant>,
+    out: Outputs,
+}
+
+fn table() -> Vec<Variable<PlantModel>> {
+    use Causality::{Input, Output, Parameter};
+    let mut t = Table::<PlantModel>::default();
+    t.real_param("chief_a", "m", "Chief initial semimajor axis", None, None, |m, _| m.p.chief.a, |m, _, v| m.p.chief.a = v)
+        .real_param("chief_e", "1", "Chief initial eccentricity (0 <= e < 1)", Some(0.0), Some(1.0), |m, _| m.p.chief.e, |m, _, v| m.p.chief.e = v)
+        .real_param("chief_i", "rad", "Chief initial inclination", Some(0.0), Some(std::f64::consts::PI), |m, _| m.p.chief.i, |m, _, v| m.p.chief.i = v)
+        .real_param("chief_raan", "rad", "Chief initial right ascension of the ascending node", None, None, |m, _| m.p.chief.raan, |m, _, v| m.p.chief.raan = v)
+        .real_param("chief_argp", "rad", "Chief initial argument of perigee", None, None, |m, _| m.p.chief.argp, |m, _, v| m.p.chief.argp = v)
+        .real_param("chief_M0", "rad", "Chief mean anomaly at the start time (0: the run starts at perigee passage)", None, None, |m, _| m.p.chief.m0, |m, _, v| m.p.chief.m0 = v)
+        .real_vec3("deputy_rho0", "m", "Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal)", Parameter, false, |m, k| m.p.rho0[k], Some(|m, k, v| m.p.rho0[k] = v))
+        .real_vec3("deputy_rhodot0", "m/s", "Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b)", Parameter, false, |m, k| m.p.rho_dot0[k], Some(|m, k, v| m.p.rho_dot0[k] = v))
+        .real_param("mu", "m3/s2", "Earth gravitational parameter", None, None, |m, _| m.p.gravity.mu, |m, _, v| m.p.gravity.mu = v)
+        .real_param("R_e", "m", "Earth equatorial radius (J2 reference radius and surface for the perigee check)", None, None, |m, _| m.p.gravity.r_e, |m, _, v| m.p.gravity.r_e = v)
+        .real_param("J2", "1", "Second zonal harmonic of the Earth's gravity field", None, None, |m, _| m.p.gravity.j2, |m, _, v| m.p.gravity.j2 = v)
+        .real_param("omega_E", "rad/s", "Earth rotation rate (field co-rotation and v_rel = v - omega_E x r)", None, None, |m, _| m.p.field.omega_e, |m, _, v| m.p.field.omega_e = v)
+        .real_param("B0", "T", "Dipole field strength at the magnetic equator on the reference sphere (default DGRF 1975: 30696 nT)", None, None, |m, _| m.p.field.b0, |m, _, v| m.p.field.b0 = v)
+        .real_param("R_B", "m", "Reference radius of the dipole field (IGRF: 6371.2 km)", None, None, |m, _| m.p.field.r_ref, |m, _, v| m.p.field.r_ref = v)
+        .real_param("dipole_coelevation", "rad", "Coelevation of the dipole axis (southern-pointing, direction of g11, h11, g10) in the Earth-fixed frame (DGRF 1975: 168.7 deg)", None, None, |m, _| m.p.field.coelevation, |m, _, v| m.p.field.coelevation = v)
+        .real_param("dipole_longitude", "rad", "East longitude of the dipole axis in the Earth-fixed frame (DGRF 1975: 109.5 deg)", None, None, |m, _| m.p.field.east_longitude, |m, _, v| m.p.field.east_longitude = v)
+        .real_param("greenwich_angle0", "rad", "Greenwich sidereal angle at t = 0", None, None, |m, _| m.p.field.greenwich0, |m, _, v| m.p.field.greenwich0 = v)
+        .boolean("enable_J2", "Include the J2 perturbation on chief and deputy", Parameter, |m| m.p.j2 as i64, Some(|m, v| m.p.j2 = v != 0))
+        .boolean("enable_lorentz", "Include the Lorentz force on the charged deputy", Parameter, |m| m.p.lorentz as i64, Some(|m, v| m.p.lorentz = v != 0))
+        .integer("integrator", "Integration method: 0 = fixed-step RK4 (step rk4_step), 1 = adaptive DOP853 (rel_tol, abs_tol)", Parameter, Some(0), Some(1), |m| m.p.integrator, Some(|m, v| m.p.integrator = v))
+        .real_param("rk4_step", "s", "Maximum RK4 step; each communication step is cut into equal substeps no longer than this", None, None, |m, _| m.p.rk4_step, |m, _, v| m.p.rk4_step = v)
+        .real_param("rel_tol", "1", "DOP853 relative tolerance", None, None, |m, _| m.p.rel_tol, |m, _, v| m.p.rel_tol = v)
+        .real_param("abs_tol", "1", "DOP853 absolute tolerance (applies to m and m/s state components)", None, None, |m, _| m.p.abs_tol, |m, _, v| m.p.abs_tol = v)
+        .real("q_m", "C/kg", "Deputy specific charge q/m, held constant over the communication step", Input, |m, _| m.u.q_m, Some(|m, _, v| m.u.q_m = v))
+        .real_vec3("dv", "m/s", "Impulse delta-v in the chief's Hill frame, applied once at the start of the step in which impulse_count changes", Input, true, |m, k| m.u.dv_hill[k], Some(|m, k, v| m.u.dv_hill[k] = v))
+        .integer("impulse_count", "Impulse counter: when it differs from the value at the last applied impulse, dv is applied once at the start of the next step", Input, None, None, |m| m.u.impulse_count, Some(|m, v| m.u.impulse_count = v))
+        .real_vec3("rho", "m", "Deputy position relative to the chief, Hill frame (eq. 5a)", Output, false, |m, k| m.out.rho[k], None)
+        .real_vec3("rhodot", "m/s", "Deputy velocity relative to the chief, Hill frame (eq. 5b)", Output, false, |m, k| m.out.rho_dot[k], None)
+        .real_vec3("r_c", "m", "Chief position, ECI", Output, false, |m, k| m.out.r_c[k], None)
+        .real_vec3("v_c", "m/s", "Chief velocity, ECI", Output, false, |m, k| m.out.v_c[k], None)
+        .real_vec3("r_d", "m", "Deputy position, ECI", Output, false, |m, k| m.out.r_d[k], None)
+        .real_vec3("v_d", "m/s", "Deputy velocity, ECI", Output, false, |m, k| m.out.v_d[k], None)
+        .real("chief_osc_a", "m", "Chief osculating semimajor axis", Output, |m, _| m.out.osc[0], None)
+        .real("chief_osc_e", "1", "Chief osculating eccentricity", Output, |m, _| m.out.osc[1], None)
+        .real("chief_osc_i", "rad", "Chief osculating inclination", Output, |m, _| m.out.osc[2], None)
+        .real("chief_osc_raan", "rad", "Chief osculating right ascension of the ascending node (0 for an equatorial orbit)", Output, |m, _| m.out.osc[3], None)
+        .real("chief_osc_argp", "rad", "Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)", Output, |m, _| m.out.osc[4], None)
+        .real("chief_true_anomaly", "rad", "Chief osculating true anomaly", Output, |m, _| m.out.osc[5], None)
+        .real_vec3("B", "T", "Geomagnetic field at the deputy, ECI", Output, false, |m, k| m.out.b[k], None)
+        .real_vec3("f_L", "m/s2", "Lorentz acceleration on the deputy for the current q_m, ECI", Output, false, |m, k| m.out.f_l[k], None)
+        .feedthrough(3, Feedthrough::Inputs(&["q_m"]))
+        .real("dv_total", "m/s", "Sum of the magnitudes of the impulses applied so far", Output, |m, _| m.plant.as_ref().map_or(0.0, |p| p.dv_total), None)
+        .discrete(1)
+        .integer("impulses_applied", "Number of impulses applied so far", Output, None, None, |m| m.plant.as_ref().map_or(0, |p| p.impulses_applied), None);
+    t.build()
+}
+
+impl Model for PlantModel {
+    const IDENTIFIER: &'static str = "FormationPlant";
+    const DESCRIPTION: &'static str = "Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v";
+    const EXPERIMENT: DefaultExperiment = DefaultExperiment { start: 0.0, stop: 5944.0, step: 1.0 };
+
+    fn new() -> Self {
+        Self { p: PlantParams::default(), u: PlantInputs::default(), plant: None, out: Outputs::default() }
+    }
+
+    fn variables() -> &'static [Variable<Self>] {
+        static VARS: OnceLock<Vec<Variable<PlantModel>>> = OnceLock::new();
+        VARS.get_or_init(table)
+    }
+
+    fn initialize(&mut self, start_time: f64) -> Result<(), String> {
+        self.p.validate()?;
+        let mut plant = self.p.build(start_time);
+        // The counter input as set at initialization is the baseline: no impulse is pending.
+        plant.last_impulse_count = self.u.impulse_count;
+        self.plant = Some(plant);
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        let plant = self.plant.as_mut().ok_or("plant not initialized")?;
+        plant.t = t;
+        plant.step(&self.u, h)
+    }
+
+    fn update_outputs(&mut self) {
+        let Some(p) = &self.plant else { return };
+        let (rho, rho_dot) = p.hill_state();
+        let (r_c, v_c) = p.chief();
+        let (r_d, v_d) = p.deputy();
+        let el = kepler::state_to_elements(p.forces.gravity.mu, &r_c, &v_c);
+        self.out = Outputs {
+            rho,
+            rho_dot,
+            r_c,
+            v_c,
+            r_d,
+            v_d,
+            osc: [el.a, el.e, el.i, el.raan, el.argp, el.nu],
+            b: p.field_at_deputy(),
+            f_l: p.lorentz_acceleration(self.u.q_m),
+        };
+    }
+
+    fn save_internal(&self, w: &mut ByteWriter) {
+        w.bool(self.plant.is_some());
+        if let Some(p) = &self.plant {
+            w.f64(p.t);
+            w.f64s(p.x.as_slice());
+            w.f64(p.dv_total);
+            w.i64(p.impulses_applied);
+            w.i64(p.last_impulse_count);
+            w.f64(p.memory.last_step);
+        }
+    }
+
+    fn load_internal(&mut self, r: &mut ByteReader) -> Result<(), String> {
+        self.plant = None;
+        if r.bool()? {
+            let mut p = self.p.build(0.0);
+            p.t = r.f64()?;
+            let x = r.f64s()?;
+            if x.len() != p.x.len() {
+                return Err(format!("FMU state: plant state has {} values, expected {}", x.len(), p.x.len()));
+            }
+            p.x.copy_from_slice(&x);
+            p.dv_total = r.f64()?;
+            p.impulses_applied = r.i64()?;
+            p.last_impulse_count = r.i64()?;
+            p.memory.last_step = r.f64()?;
+            self.plant = Some(p);
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,140 @@
+//! The formation plant: chief and deputy in ECI under two-body gravity, J2 and the Lorentz
+//! force on the charged deputy, with impulsive Δv events (paper 2, Sec. 2 and 4.1).
+
+pub mod dynamics;
+pub mod integrator;
+
+use crate::astro::hill_frame::HillFrame;
+use crate::astro::kepler::{self, Elements};
+use dynamics::{Forces, State, join, split};
+use integrator::{AdaptiveMemory, Integrator};
+use nalgebra::Vector3;
+
+/// What the plant receives at a communication point.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlantInputs {
+    /// Specific charge q̂ = q/m of the deputy [C/kg], held over the step.
+    pub q_m: f64,
+    /// Commanded impulse Δv in the chief's Hill frame [m/s] (eq. 10b).
+    pub dv_hill: Vector3<f64>,
+    /// Impulse counter: the impulse is applied when this differs from the last one applied.
+    pub impulse_count: i64,
+}
+
+/// The propagated formation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plant {
+    /// Forces acting.
+    pub forces: Forces,
+    /// Integration method.
+    pub integrator: Integrator,
+    /// Current time [s].
+    pub t: f64,
+    /// Current state [r_c, v_c, ρ_G, ρ̇_G].
+    pub x: State,
+    /// Sum of the applied impulse magnitudes [m/s].
+    pub dv_total: f64,
+    /// Number of impulses applied.
+    pub impulses_applied: i64,
+    /// Value of the impulse counter input when the last impulse was applied.
+    pub last_impulse_count: i64,
+    /// Step-size memory of the adaptive integrator.
+    pub memory: AdaptiveMemory,
+}
+
+impl Plant {
+    /// Places the chief at its elements and the deputy at the Hill relative state (ρ_H, ρ̇_H),
+    /// through the inverse of eq. 5 (paper 2, Sec. 4.1).
+    pub fn new(
+        forces: Forces,
+        integrator: Integrator,
+        t0: f64,
+        chief: &Elements,
+        rho_h: &Vector3<f64>,
+        rho_dot_h: &Vector3<f64>,
+    ) -> Self {
+        let (r_c, v_c) = kepler::elements_to_state(forces.gravity.mu, chief);
+        let frame = HillFrame::new(&r_c, &v_c, &forces.perturbation(&r_c));
+        let (rho, rho_dot) = frame.to_eci(rho_h, rho_dot_h);
+        Self {
+            forces,
+            integrator,
+            t: t0,
+            x: join(&r_c, &v_c, &rho, &rho_dot),
+            dv_total: 0.0,
+            impulses_applied: 0,
+            last_impulse_count: 0,
+            memory: AdaptiveMemory::default(),
+        }
+    }
+
+    /// Chief ECI position and velocity.
+    pub fn chief(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let (r, v, _, _) = split(&self.x);
+        (r, v)
+    }
+
+    /// Deputy ECI position and velocity.
+    pub fn deputy(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let (r, v, rho, rho_dot) = split(&self.x);
+        (r + rho, v + rho_dot)
+    }
+
+    /// The chief's Hill frame now (Ċ_HG includes the chief's J2 perturbation, eq. 4b).
+    pub fn hill_frame(&self) -> HillFrame {
+        let (r_c, v_c) = self.chief();
+        HillFrame::new(&r_c, &v_c, &self.forces.perturbation(&r_c))
+    }
+
+    /// Relative state in the Hill frame (eq. 5).
+    pub fn hill_state(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let (_, _, rho, rho_dot) = split(&self.x);
+        self.hill_frame().to_hill(&rho, &rho_dot)
+    }
+
+    /// Field at the deputy [T], ECI.
+    pub fn field_at_deputy(&self) -> Vector3<f64> {
+        self.forces.field.field(self.t, &self.deputy().0)
+    }
+
+    /// Lorentz acceleration on the deputy for specific charge q̂ [m/s²], ECI.
+    pub fn lorentz_acceleration(&self, q_m: f64) -> Vector3<f64> {
+        let (r_d, v_d) = self.deputy();
+        self.forces.lorentz(self.t, q_m, &r_d, &v_d)
+    }
+
+    /// Applies an impulse Δv given in the Hill frame: ρ̇_H jumps by Δv (eq. 10b), i.e. the
+    /// deputy's ECI velocity by C_GH Δv.
+    pub fn apply_impulse(&mut self, dv_hill: &Vector3<f64>) {
+        let dv = self.hill_frame().vector_to_eci(dv_hill);
+        for k in 0..3 {
+            self.x[9 + k] += dv[k];
+        }
+        self.dv_total += dv_hill.norm();
+        self.impulses_applied += 1;
+    }
+
+    /// One communication step [t, t + h]: first the impulse, if `impulse_count` changed since the
+    /// last one applied (so a held or repeated input is applied once), then the integration
+    /// with q̂ held constant.
+    pub fn step(&mut self, inputs: &PlantInputs, h: f64) -> Result<(), String> {
+        if inputs.impulse_count != self.last_impulse_count {
+            self.apply_impulse(&inputs.dv_hill);
+            self.last_impulse_count = inputs.impulse_count;
+        }
+        self.x = integrator::advance(
+            &self.forces,
+            &self.integrator,
+            &mut self.memory,
+            inputs.q_m,
+            self.t,
+            &self.x,
+            h,
+        )?;
+        if self.x.iter().any(|v| !v.is_finite()) {
+            return Err(format!("state became non-finite at t = {} s", self.t));
+        }
+        self.t += h;
+        Ok(())
+    }
+}
