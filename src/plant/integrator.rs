@@ -5,8 +5,13 @@
 //! - Adaptive DOP853 (Hairer's Dormand–Prince 8(5,3), from the `ode_solvers` crate): an
 //!   eighth-order embedded pair with error control, the standard choice for smooth orbital
 //!   motion at tight tolerances; it clips its last step to land exactly on t + H.
+//!   `ode_solvers` 0.6.2 evaluates its 12th stage at t instead of t + h (its c12 is 0, Hairer's
+//!   is 1), which is wrong for time-dependent right-hand sides such as the rotating field; we
+//!   therefore integrate the autonomous system [x; t] with ṫ = 1, for which the stage times
+//!   are never used.
 
 use super::dynamics::{Forces, State};
+use nalgebra::SVector;
 use ode_solvers::dop_shared::{OutputType, System};
 use ode_solvers::dop853::Dop853;
 
@@ -40,14 +45,19 @@ pub fn rk4_substeps(big_h: f64, h: f64) -> usize {
     ((big_h / h) * (1.0 - 1e-9)).ceil().max(1.0) as usize
 }
 
+/// The state with time appended, so the system integrated by DOP853 is autonomous.
+type Augmented = SVector<f64, 13>;
+
 struct Rhs<'a> {
     forces: &'a Forces,
     q_m: f64,
 }
 
-impl System<f64, State> for Rhs<'_> {
-    fn system(&self, t: f64, y: &State, dy: &mut State) {
-        *dy = self.forces.derivative(t, self.q_m, y);
+impl System<f64, Augmented> for Rhs<'_> {
+    fn system(&self, _t: f64, y: &Augmented, dy: &mut Augmented) {
+        let x: State = y.fixed_rows::<12>(0).into_owned();
+        dy.fixed_rows_mut::<12>(0).copy_from(&self.forces.derivative(y[12], self.q_m, &x));
+        dy[12] = 1.0;
     }
 }
 
@@ -85,7 +95,7 @@ pub fn advance(
                 t,
                 t + big_h,
                 0.0,
-                *x,
+                x.push(t),
                 rel_tol,
                 abs_tol,
                 0.9,
@@ -104,7 +114,8 @@ pub fn advance(
                 // The last step is clipped to land on t + H; remember the one before it.
                 memory.last_step = ts[ts.len() - 2] - ts[ts.len() - 3];
             }
-            solver.y_out().last().copied().ok_or_else(|| "DOP853 returned no state".to_string())
+            let y = solver.y_out().last().ok_or_else(|| "DOP853 returned no state".to_string())?;
+            Ok(y.fixed_rows::<12>(0).into_owned())
         }
     }
 }

@@ -1,0 +1,39 @@
+"""Static compliance of the plant FMU: fmpy's validator and the FMU Manipulation Toolbox checker."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import fmpy
+from fmpy.validation import validate_fmu
+
+
+def test_fmpy_validate_fmu_reports_no_problems(plant_fmu):
+    problems = validate_fmu(plant_fmu)
+    assert problems == [], "fmpy.validation.validate_fmu problems:\n" + "\n".join(map(str, problems))
+    md = fmpy.read_model_description(plant_fmu)
+    assert md.fmiVersion == "2.0"
+    assert md.coSimulation is not None and md.coSimulation.modelIdentifier == "FormationPlant"
+
+
+# fmutool logs every line as "<LEVEL> | <message>"; checker errors are logged at ERROR level
+# (and make `-check` exit with a non-zero code).
+_BAD_LEVEL = re.compile(r"^\s*(ERROR|CRITICAL|FATAL)\b", re.IGNORECASE)
+
+
+def test_fmutool_check_reports_no_errors(plant_fmu):
+    fmutool = Path(sys.executable).parent / "fmutool"
+    p = subprocess.run([str(fmutool), "-check", "-input", plant_fmu],
+                       capture_output=True, text=True, timeout=300)
+    out = p.stdout + p.stderr
+    print(out)
+    assert p.returncode == 0, f"fmutool -check exited with {p.returncode}:\n{out}"
+    bad = [line for line in out.splitlines()
+           if _BAD_LEVEL.match(line) or re.search(r"\d+ (semantic )?error\(s\)", line)]
+    assert not bad, "fmutool -check reported errors:\n" + "\n".join(bad)
+    # Both checkers ran and passed.
+    assert "This FMU seems to be compliant with FMI-2.0" in out, out
+    assert "No semantic error against the FMI-2 standard" in out, out
