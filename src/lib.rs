@@ -9,3 +9,4 @@ pub mod control;
 pub mod fmi;
 pub mod models;
 pub mod plant;
+pub mod scenario;

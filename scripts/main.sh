@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Main job: builds both FMUs and runs a formation co-simulation through FMI with the Rust master.
+# Extra arguments go to the master (e.g. --scenario scenarios/<name>.toml).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+cargo run --release -q -p fmu_build
+cargo run --release -q --example formation -- "$@"

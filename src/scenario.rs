@@ -1,0 +1,81 @@
+//! Scenarios as data: a TOML file names FMU parameter values for the plant and (optionally) the
+//! controller, the horizon and the communication step. Masters read it; nothing is compiled in.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// A parameter value as written in the scenario file.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum Value {
+    /// Boolean parameter.
+    Bool(bool),
+    /// Integer parameter.
+    Int(i64),
+    /// Real parameter.
+    Real(f64),
+}
+
+impl Value {
+    /// The value as a Real (integers widen).
+    pub fn as_f64(&self) -> f64 {
+        match *self {
+            Value::Bool(b) => b as i64 as f64,
+            Value::Int(i) => i as f64,
+            Value::Real(x) => x,
+        }
+    }
+}
+
+/// A co-simulation scenario.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name (used for output folders).
+    pub name: String,
+    /// What the scenario reproduces.
+    pub description: String,
+    /// Horizon in chief orbital periods (Keplerian period of `plant.chief_a`).
+    pub orbits: f64,
+    /// Communication step [s].
+    pub comm_step: f64,
+    /// Constant specific charge for open-loop runs [C/kg] (ignored when a controller is present).
+    #[serde(default)]
+    pub open_loop_q_m: f64,
+    /// Plant FMU parameters by variable name.
+    #[serde(default)]
+    pub plant: BTreeMap<String, Value>,
+    /// Controller FMU parameters by variable name; absent for an open-loop run.
+    pub controller: Option<BTreeMap<String, Value>>,
+    /// The paper's reported figures, for the side-by-side table (name -> value).
+    #[serde(default)]
+    pub paper: BTreeMap<String, f64>,
+}
+
+impl Scenario {
+    /// Parses and checks a scenario file's text.
+    pub fn parse(text: &str) -> Result<Scenario, String> {
+        let s: Scenario = toml::from_str(text).map_err(|e| e.to_string())?;
+        if !(s.orbits > 0.0 && s.orbits.is_finite()) {
+            return Err(format!("orbits = {} must be positive", s.orbits));
+        }
+        if !(s.comm_step > 0.0 && s.comm_step.is_finite()) {
+            return Err(format!("comm_step = {} must be positive", s.comm_step));
+        }
+        Ok(s)
+    }
+
+    /// Reads a scenario file.
+    pub fn load(path: &std::path::Path) -> Result<Scenario, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        Self::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// The chief's Keplerian period from the scenario's plant parameters (defaults otherwise).
+    pub fn chief_period(&self) -> f64 {
+        let d = crate::models::plant::PlantParams::default();
+        let a = self.plant.get("chief_a").map_or(d.chief.a, Value::as_f64);
+        let mu = self.plant.get("mu").map_or(d.gravity.mu, Value::as_f64);
+        crate::astro::kepler::period(mu, a)
+    }
+}
