@@ -101,7 +101,7 @@ fn run() -> Result<(), String> {
     }
     let step = step.ok_or("--step H is required")?;
     let stop = stop.ok_or("--stop T is required")?;
-    if !(step > 0.0 && step.is_finite()) || !(stop >= 0.0 && stop.is_finite()) {
+    if !(step > 0.0 && step.is_finite() && stop >= 0.0 && stop.is_finite()) {
         return Err(format!("--step {step} must be positive and --stop {stop} non-negative"));
     }
 

@@ -8,13 +8,17 @@ from __future__ import annotations
 
 import functools
 import io
+import os
 import subprocess
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-CORE_EXE = ROOT / "target" / "release" / "examples" / "core_propagate"
+TARGET_DIR = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+if not TARGET_DIR.is_absolute():
+    TARGET_DIR = ROOT / TARGET_DIR
+CORE_EXE = TARGET_DIR / "release" / "examples" / "core_propagate"
 
 #: Outputs the core example prints by default (after the time column).
 DEFAULT_OUTPUTS = (
