@@ -1,0 +1,99 @@
+//! The controller's linear model: HCW state matrix A_ct and the Lorentz input vector B_ct(t)
+//! along the chief's Keplerian orbit (paper 2, eq. 10a, 11; Sec. 4.1).
+
+use crate::astro::hill_frame::HillFrame;
+use crate::astro::kepler::{self, Elements};
+use crate::astro::lorentz;
+use crate::astro::magnetic_field::DipoleParams;
+use nalgebra::{Matrix6, Vector3, Vector6};
+
+/// The chief's nominal (Keplerian) orbit: elements at t = 0 with mean anomaly M0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeplerOrbit {
+    /// Gravitational parameter [m³/s²].
+    pub mu: f64,
+    /// Semimajor axis [m].
+    pub a: f64,
+    /// Eccentricity (0 for the circular-reference controller).
+    pub e: f64,
+    /// Inclination [rad].
+    pub i: f64,
+    /// RAAN [rad].
+    pub raan: f64,
+    /// Argument of perigee [rad].
+    pub argp: f64,
+    /// Mean anomaly at t = 0 [rad].
+    pub m0: f64,
+}
+
+impl KeplerOrbit {
+    /// Mean motion n = sqrt(μ/a³).
+    pub fn mean_motion(&self) -> f64 {
+        kepler::mean_motion(self.mu, self.a)
+    }
+
+    /// Orbital period [s].
+    pub fn period(&self) -> f64 {
+        kepler::period(self.mu, self.a)
+    }
+
+    /// Time of perigee passage t0 = −M0/n [s] (paper 2, Sec. 4.2 takes t0 = 0).
+    pub fn perigee_time(&self) -> f64 {
+        -self.m0 / self.mean_motion()
+    }
+
+    /// True anomaly at time t, by Kepler's equation.
+    pub fn true_anomaly(&self, t: f64) -> f64 {
+        kepler::true_from_mean(self.m0 + self.mean_motion() * t, self.e)
+    }
+
+    /// ECI position and velocity at time t (Kepler's equation solved, Sec. 4.1).
+    pub fn state(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let el = Elements { a: self.a, e: self.e, i: self.i, raan: self.raan, argp: self.argp, nu: self.true_anomaly(t) };
+        kepler::elements_to_state(self.mu, &el)
+    }
+}
+
+/// The linearized continuous-time model (eq. 10a) of one controller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CartesianModel {
+    /// Orbit along which B_ct is evaluated.
+    pub orbit: KeplerOrbit,
+    /// Field model (taken at the chief, eq. 10a).
+    pub field: DipoleParams,
+}
+
+impl CartesianModel {
+    /// HCW state matrix A_ct = [0 1; M N] (eq. 10a, 11), n the chief's mean motion.
+    pub fn a_ct(&self) -> Matrix6<f64> {
+        let n = self.orbit.mean_motion();
+        let mut a = Matrix6::zeros();
+        for k in 0..3 {
+            a[(k, k + 3)] = 1.0;
+        }
+        a[(3, 0)] = 3.0 * n * n;
+        a[(5, 2)] = -n * n;
+        a[(3, 4)] = 2.0 * n;
+        a[(4, 3)] = -2.0 * n;
+        a
+    }
+
+    /// Lorentz input vector B_ct(t) = [0; −C_HG b^× (v_c − ω_E^× r_c)] (eq. 10a), i.e. the Hill-frame
+    /// acceleration per unit specific charge, with the field at the chief's Keplerian position.
+    pub fn b_ct(&self, t: f64) -> Vector6<f64> {
+        let (r, v) = self.orbit.state(t);
+        let b = self.field.field(t, &r);
+        let v_rel = lorentz::relative_velocity(&self.field.omega_vec(), &r, &v);
+        let f_h = HillFrame::new(&r, &v, &Vector3::zeros()).c_hg * lorentz::acceleration(1.0, &v_rel, &b);
+        Vector6::new(0.0, 0.0, 0.0, f_h.x, f_h.y, f_h.z)
+    }
+}
+
+/// B_ds = [0; 1] (eq. 10b): an impulse changes the relative velocity only.
+pub fn b_ds() -> nalgebra::Matrix6x3<f64> {
+    let mut b = nalgebra::Matrix6x3::zeros();
+    for k in 0..3 {
+        b[(k + 3, k)] = 1.0;
+    }
+    b
+}
