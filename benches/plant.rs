@@ -22,7 +22,9 @@ fn main() {
         }
         (t0.elapsed().as_secs_f64(), plant.hill_state().0)
     };
-    let (best, rho_ref) = (0..3).map(|_| run(&p, 0.1)).fold((f64::INFINITY, Default::default()), |a, b| if b.0 < a.0 { b } else { a });
+    let (best, rho_ref) = (0..3)
+        .map(|_| run(&p, 0.1))
+        .fold((f64::INFINITY, Default::default()), |a, b| if b.0 < a.0 { b } else { a });
     println!("RK4 0.1 s, 10 orbits ({:.0} steps, comm step 0.1 s): {best:.3} s (best of 3)", stop / 0.1);
     let (t_big, _) = run(&p, 60.0);
     println!("RK4 0.1 s internal, comm step 60 s: {t_big:.3} s");
@@ -31,6 +33,10 @@ fn main() {
         p.rel_tol = tol;
         p.abs_tol = tol * 1e3;
         let (t, rho) = run(&p, 600.0);
-        println!("DOP853 rel_tol {tol:e}, abs_tol {:e}, comm step 600 s: {t:.4} s, |Δρ_H| vs RK4 = {:.2e} m", tol * 1e3, (rho - rho_ref).norm());
+        println!(
+            "DOP853 rel_tol {tol:e}, abs_tol {:e}, comm step 600 s: {t:.4} s, |Δρ_H| vs RK4 = {:.2e} m",
+            tol * 1e3,
+            (rho - rho_ref).norm()
+        );
     }
 }

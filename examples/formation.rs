@@ -45,7 +45,8 @@ struct Slave {
 
 impl Slave {
     fn load(path: &Path, name: &str) -> Result<Slave, String> {
-        let import: Fmi2Import = fmi::import::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let import: Fmi2Import =
+            fmi::import::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let vars = import
             .model_description()
             .model_variables
@@ -62,7 +63,8 @@ impl Slave {
                 (v.name.clone(), (v.value_reference, ty))
             })
             .collect();
-        let inst = import.instantiate_cs(name, false, true).map_err(|e| format!("instantiate {name}: {e}"))?;
+        let inst =
+            import.instantiate_cs(name, false, true).map_err(|e| format!("instantiate {name}: {e}"))?;
         Ok(Slave { inst, vars, _import: import })
     }
 
@@ -133,7 +135,9 @@ fn run(args: Args) -> Result<(), String> {
     let hill_vr = plant.vrs(&HILL)?;
     let n_steps = (stop / h).ceil() as usize;
     let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(n_steps as u64) };
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} steps {elapsed_precise} eta {eta}").unwrap());
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} steps {elapsed_precise} eta {eta}").unwrap(),
+    );
     let csv_path = out_dir.join("trajectory.csv");
     let mut csv = std::io::BufWriter::new(std::fs::File::create(&csv_path).map_err(|e| e.to_string())?);
     writeln!(csv, "t,{}", HILL.join(",")).map_err(|e| e.to_string())?;

@@ -95,19 +95,30 @@ struct Fmu {
     _lib: Library,
 }
 
-/// The cdylib cargo built next to this test binary (target/<profile>/deps/c_abi-*).
+/// The crate's cdylib, freshly built: `cargo test` links integration tests against the rlib
+/// only, so the shared library is (re)built here with the test binary's own profile.
 fn library_path() -> PathBuf {
-    let exe = std::env::current_exe().expect("path of the test binary");
-    let deps = exe.parent().expect("the test binary lies in target/<profile>/deps");
-    let profile = deps.parent().expect("target/<profile>");
-    let name = format!("{}lorentz_formation{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
-    let candidates = [profile.join(&name), deps.join(&name)];
-    candidates.iter().find(|p| p.is_file()).cloned().unwrap_or_else(|| {
-        panic!(
-            "the cdylib {name} is missing (looked at {candidates:?}); it is built with the package \
-             because crate-type includes \"cdylib\": run `cargo build --release` or `cargo test --release`"
-        )
-    })
+    static BUILT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    BUILT
+        .get_or_init(|| {
+            let exe = std::env::current_exe().expect("path of the test binary");
+            let deps = exe.parent().expect("the test binary lies in target/<profile>/deps");
+            let profile = deps.parent().expect("target/<profile>");
+            let release = profile.file_name().is_some_and(|n| n == "release");
+            let mut cmd = std::process::Command::new(env!("CARGO"));
+            cmd.args(["build", "--lib", "-p", "lorentz_formation"]).current_dir(env!("CARGO_MANIFEST_DIR"));
+            if release {
+                cmd.arg("--release");
+            }
+            let status = cmd.status().expect("run cargo build for the cdylib");
+            assert!(status.success(), "cargo build of the cdylib failed");
+            let name =
+                format!("{}lorentz_formation{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
+            let path = profile.join(&name);
+            assert!(path.is_file(), "the cdylib {} is missing after cargo build", path.display());
+            path
+        })
+        .clone()
 }
 
 impl Fmu {
@@ -886,8 +897,6 @@ fn normal_run_and_step_argument_checks() {
 /// A valid but tiny rk4_step must not make fmi2DoStep run (practically) forever: either
 /// initialization refuses it or the step returns promptly.
 #[test]
-#[ignore = "bug: src/plant/integrator.rs rk4_substeps(): rk4_step = 1e-300 passes validation and \
-            ceil(H/h) saturates to usize::MAX substeps, so fmi2DoStep never returns"]
 fn a_tiny_rk4_step_cannot_hang_a_step() {
     let f = fmu();
     let (tx, rx) = std::sync::mpsc::channel();
@@ -1011,8 +1020,6 @@ fn corrupted_foreign_and_unknown_states_are_refused() {
 
 /// Every single corrupted byte of a serialized state is detected.
 #[test]
-#[ignore = "bug: src/fmi/fmi2.rs snapshot()/parse_snapshot(): the 24 bytes of time, startTime and \
-            stopTime in the FMU-state header are outside the checksum and are accepted corrupted"]
 fn every_corrupted_byte_of_a_serialized_state_is_detected() {
     let f = fmu();
     let a = charged(&f, "flip-a", 1e-4, &[]);
@@ -1090,8 +1097,6 @@ fn impulse_is_applied_once_per_counter_change() {
 /// The counter as set during initialization is the baseline: no impulse is pending at
 /// the first step (the model's own rule), whether or not outputs were read before it was set.
 #[test]
-#[ignore = "bug: src/fmi/slave.rs ModelSlave::initialize skips re-initialization after a get in \
-            initialization mode, so an impulse_count set afterwards is not the baseline"]
 fn impulse_count_set_during_initialization_is_the_baseline() {
     let f = fmu();
     for read_first in [false, true] {

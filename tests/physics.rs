@@ -54,7 +54,7 @@ fn two_body_conserves_energy_and_angular_momentum_over_ten_orbits() {
     let steps = (10.0 * t_orbit / 0.1).round() as usize;
     let mut worst = 0.0f64;
     run(&mut p, &PlantInputs::default(), 0.1, steps, |p| {
-        if p.impulses_applied == 0 && (p.t / 0.1).round() as usize % 1000 == 0 {
+        if p.impulses_applied == 0 && ((p.t / 0.1).round() as usize).is_multiple_of(1000) {
             let (rc, vc) = p.chief();
             let (rd, vd) = p.deputy();
             let (ec, hc) = energy_and_momentum(&rc, &vc);

@@ -4,6 +4,7 @@
 
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
+use super::bytes::fnv1a;
 use super::model::BaseType;
 use super::model_description::LOG_CATEGORIES;
 use super::slave::{SetScope, Slave};
@@ -288,7 +289,8 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: *mut c_void) {
         return;
     }
     let _ = catch_unwind(|| {
-        // SAFETY: c came from fmi2Instantiate; the magic is cleared so a second free is refused.
+        // SAFETY: c came from fmi2Instantiate. Clearing the magic first is a best-effort guard:
+        // a second free of the same pointer is undefined behaviour, as in any C API.
         let inst = unsafe { &mut *(c as *mut Instance) };
         if inst.magic != MAGIC {
             return;
@@ -310,11 +312,16 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
 ) -> Fmi2Status {
     with_instance(c, "fmi2SetDebugLogging", ANY, |inst| {
         let cats = unsafe { slice(categories, n, "categories") }?;
+        // No categories: switch all of them. Categories listed: with loggingOn only those are
+        // logged; with loggingOff those are switched off.
+        let on = logging_on != 0;
         let sink = &mut inst.sink;
-        sink.logging_on = logging_on != 0 || sink.logging_on;
         if cats.is_empty() {
-            sink.logging_on = logging_on != 0;
-            sink.categories = [logging_on != 0; LOG_CATEGORIES.len()];
+            sink.logging_on = on;
+            sink.categories = [on; LOG_CATEGORIES.len()];
+        } else if on {
+            sink.logging_on = true;
+            sink.categories = [false; LOG_CATEGORIES.len()];
         }
         for &p in cats {
             let name = unsafe { c_str(p) }.ok_or("a category name is null or not UTF-8")?;
@@ -364,6 +371,7 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Fmi2Statu
     with_instance(c, "fmi2ExitInitializationMode", INIT, |inst| {
         let t0 = inst.start_time;
         inst.slave.initialize(t0)?;
+        inst.slave.start();
         inst.phase = Phase::StepComplete;
         inst.log(OK, "logEvents", &format!("initialized at t = {t0} s"));
         Ok(OK)
@@ -685,19 +693,29 @@ fn snapshot(inst: &Instance) -> Vec<u8> {
     b.extend_from_slice(&inst.start_time.to_le_bytes());
     b.extend_from_slice(&inst.stop_time.unwrap_or(f64::NAN).to_le_bytes());
     b.extend_from_slice(&inst.slave.save());
+    let sum = fnv1a(&b);
+    b.extend_from_slice(&sum.to_le_bytes());
     b
 }
 
 const SNAPSHOT_HEADER: usize = 1 + 3 * 8;
 
-/// Checks the header of a snapshot and splits it into (phase, times, slave bytes).
+/// Checks a snapshot (checksum, phase, times) and splits it into (phase, times, slave bytes).
 fn parse_snapshot(b: &[u8]) -> Result<(Phase, [f64; 3], &[u8]), String> {
-    if b.len() < SNAPSHOT_HEADER {
+    if b.len() < SNAPSHOT_HEADER + 8 {
         return Err("FMU state is too short".into());
+    }
+    let (b, sum) = b.split_at(b.len() - 8);
+    if fnv1a(b).to_le_bytes() != sum {
+        return Err("FMU state: checksum mismatch (corrupted bytes)".into());
     }
     let phase = Phase::from_byte(b[0]).ok_or_else(|| format!("FMU state: invalid phase byte {}", b[0]))?;
     let f = |k: usize| f64::from_le_bytes(b[1 + 8 * k..9 + 8 * k].try_into().expect("8 bytes"));
-    Ok((phase, [f(0), f(1), f(2)], &b[SNAPSHOT_HEADER..]))
+    let (time, start, stop) = (f(0), f(1), f(2));
+    if !(time.is_finite() && start.is_finite() && start <= time && (stop.is_nan() || time <= stop)) {
+        return Err(format!("FMU state: inconsistent times (start {start}, time {time}, stop {stop})"));
+    }
+    Ok((phase, [time, start, stop], &b[SNAPSHOT_HEADER..]))
 }
 
 fn restore(inst: &mut Instance, bytes: &[u8]) -> Result<(), String> {

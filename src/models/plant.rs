@@ -135,12 +135,13 @@ impl PlantParams {
             ("R_e", g.r_e, g.r_e > 0.0),
             ("B0", f.b0, f.b0 >= 0.0),
             ("R_B", f.r_ref, f.r_ref > 0.0),
-            ("rk4_step", self.rk4_step, self.rk4_step > 0.0),
+            ("rk4_step", self.rk4_step, self.rk4_step >= 1e-6),
             ("rel_tol", self.rel_tol, self.rel_tol > 0.0),
             ("abs_tol", self.abs_tol, self.abs_tol > 0.0),
         ] {
             if !ok {
-                return Err(format!("{name} = {v} must be positive"));
+                let bound = if name == "rk4_step" { "at least 1e-6 s" } else { "positive" };
+                return Err(format!("{name} = {v} must be {bound}"));
             }
         }
         self.chief.validate("chief_", g.r_e)?;
@@ -261,11 +262,15 @@ impl Model for PlantModel {
 
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
         self.p.validate()?;
-        let mut plant = self.p.build(start_time);
-        // The counter input as set at initialization is the baseline: no impulse is pending.
-        plant.last_impulse_count = self.u.impulse_count;
-        self.plant = Some(plant);
+        self.plant = Some(self.p.build(start_time));
         Ok(())
+    }
+
+    fn start(&mut self) {
+        // The counter input as set when initialization ends is the baseline: no impulse is pending.
+        if let Some(p) = &mut self.plant {
+            p.last_impulse_count = self.u.impulse_count;
+        }
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
