@@ -4,6 +4,7 @@
 //! Physics and control (`astro`, `plant`, `control`) know nothing of FMI; `fmi` knows nothing of
 //! physics; `models` is the glue that turns each into an FMU model.
 
+pub mod analysis;
 pub mod astro;
 pub mod control;
 pub mod fmi;

@@ -1,3 +1,7 @@
-//! Control: reference trajectories, linear models, the hybrid Riccati solver and control laws.
+//! Control: reference trajectories, the linear model, the hybrid Riccati solver and the
+//! Cartesian hybrid LQR (paper 2).
 
+pub mod hybrid_lqr;
+pub mod linear_model;
 pub mod reference;
+pub mod riccati;

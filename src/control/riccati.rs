@@ -106,7 +106,9 @@ pub struct HybridRiccati {
 
 impl HybridRiccati {
     /// Solves eq. 19a backward from P(t_f) = S with RK4 of maximum step `h`, applying eq. 19b at
-    /// each impulse time in (0, t_f) ∪ {0}. `impulses` must be sorted.
+    /// each impulse time in (0, t_f) ∪ {0}, and stores every `store_every`-th node (the Hermite
+    /// interpolation error, (λh)⁴/384, is far below RK4's, so the storage grid can be coarser).
+    /// `impulses` must be sorted.
     pub fn solve(
         cont: &ContinuousProblem,
         imp: &ImpulseProblem,
@@ -114,6 +116,7 @@ impl HybridRiccati {
         impulses: &[f64],
         t_f: f64,
         h: f64,
+        store_every: usize,
     ) -> HybridRiccati {
         let mut bounds: Vec<f64> = impulses.iter().copied().filter(|&t| t > 0.0 && t < t_f).collect();
         bounds.insert(0, 0.0);
@@ -122,19 +125,22 @@ impl HybridRiccati {
         let mut segments = Vec::with_capacity(bounds.len() - 1);
         for w in bounds.windows(2).rev() {
             let (ta, tb) = (w[0], w[1]);
-            let n = ((tb - ta) / h).ceil().max(1.0) as usize;
+            let m = store_every.max(1);
+            let n = ((tb - ta) / (h * m as f64)).ceil().max(1.0) as usize;
             let hs = (tb - ta) / n as f64;
             let mut nodes = vec![pack(&p); n + 1];
             let mut rates = vec![pack(&cont.p_dot(tb, &p)); n + 1];
+            let d = -hs / m as f64;
             for k in (0..n).rev() {
-                let t = ta + (k + 1) as f64 * hs;
-                let d = -hs;
-                let k1 = cont.p_dot(t, &p);
-                let k2 = cont.p_dot(t + 0.5 * d, &(p + k1 * (0.5 * d)));
-                let k3 = cont.p_dot(t + 0.5 * d, &(p + k2 * (0.5 * d)));
-                let k4 = cont.p_dot(t + d, &(p + k3 * d));
-                p += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (d / 6.0);
-                p = (p + p.transpose()) * 0.5;
+                for j in 0..m {
+                    let t = ta + (k + 1) as f64 * hs + j as f64 * d;
+                    let k1 = cont.p_dot(t, &p);
+                    let k2 = cont.p_dot(t + 0.5 * d, &(p + k1 * (0.5 * d)));
+                    let k3 = cont.p_dot(t + 0.5 * d, &(p + k2 * (0.5 * d)));
+                    let k4 = cont.p_dot(t + d, &(p + k3 * d));
+                    p += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (d / 6.0);
+                    p = (p + p.transpose()) * 0.5;
+                }
                 nodes[k] = pack(&p);
                 rates[k] = pack(&cont.p_dot(ta + k as f64 * hs, &p));
             }
