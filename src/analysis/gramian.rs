@@ -1,7 +1,7 @@
 //! Controllability Gramian of a linear time-varying system (paper 1, eq. 16) and its
 //! eigen-decomposition (nalgebra's symmetric eigensolver).
 
-use nalgebra::{SMatrix, SVector, SymmetricEigen};
+use nalgebra::{Matrix6, SMatrix, SVector, SymmetricEigen, Vector6};
 
 /// W(t1, t0) = ∫ Φ(t1, τ) B(τ) Bᵀ(τ) Φᵀ(t1, τ) dτ (eq. 16), computed as the solution at t1 of
 /// Ẇ = A W + W Aᵀ + B Bᵀ, W(t0) = 0, with RK4 of maximum step `h`.
@@ -31,13 +31,13 @@ pub fn controllability_gramian<const N: usize>(
     w
 }
 
-/// Eigenvalues (ascending) and the matching unit eigenvectors (columns) of a symmetric matrix.
-pub fn sorted_eigen<const N: usize>(w: &SMatrix<f64, N, N>) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
+/// Eigenvalues (ascending) and the matching unit eigenvectors (columns) of a symmetric 6×6 matrix.
+pub fn sorted_eigen(w: &Matrix6<f64>) -> (Vector6<f64>, Matrix6<f64>) {
     let eig = SymmetricEigen::new(*w);
-    let mut idx: Vec<usize> = (0..N).collect();
+    let mut idx: Vec<usize> = (0..6).collect();
     idx.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-    let mut vals = SVector::<f64, N>::zeros();
-    let mut vecs = SMatrix::<f64, N, N>::zeros();
+    let mut vals = Vector6::zeros();
+    let mut vecs = Matrix6::zeros();
     for (k, &i) in idx.iter().enumerate() {
         vals[k] = eig.eigenvalues[i];
         vecs.set_column(k, &eig.eigenvectors.column(i));
@@ -58,8 +58,18 @@ mod tests {
         let w = controllability_gramian(&a, |_| Vector2::new(0.0, 1.0), 0.0, t, 0.01);
         let exact = Matrix2::new(t.powi(3) / 3.0, t * t / 2.0, t * t / 2.0, t);
         assert!((w - exact).norm() < 1e-10 * exact.norm());
+    }
+
+    #[test]
+    fn sorted_eigen_pairs_satisfy_the_eigen_equation() {
+        let m = Matrix6::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 + if i == j { 4.0 } else { 0.0 });
+        let w = m * m.transpose();
         let (vals, vecs) = sorted_eigen(&w);
-        assert!(vals[0] < vals[1]);
-        assert!((w * vecs.column(0) - vecs.column(0) * vals[0]).norm() < 1e-9 * vals[1]);
+        for k in 0..6 {
+            assert!((w * vecs.column(k) - vecs.column(k) * vals[k]).norm() < 1e-10 * vals[5]);
+            if k > 0 {
+                assert!(vals[k - 1] <= vals[k]);
+            }
+        }
     }
 }
