@@ -1,5 +1,6 @@
 //! The FMU models: the plant and the controller as [`crate::fmi::model::Model`] implementations.
 
+pub mod controller;
 pub mod plant;
 
 use crate::fmi::model::Model;
@@ -52,5 +53,5 @@ fn files<M: Model>() -> GeneratedFiles {
 
 /// The generated files of every exported model.
 pub fn generated_files() -> Vec<GeneratedFiles> {
-    vec![files::<plant::PlantModel>()]
+    vec![files::<plant::PlantModel>(), files::<controller::ControllerModel>()]
 }
