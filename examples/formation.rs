@@ -1,28 +1,25 @@
-//! Co-simulation master over the built FMUs, through the `fmi` crate's FMI 2.0 importer.
+//! The main job: a formation co-simulation through FMI 2.0 with the Rust master (the `fmi`
+//! crate's importer). Runs a scenario file (scenarios/*.toml), open or closed loop, shows a
+//! progress bar, writes the trajectory CSV and the metrics JSON, prints the metrics beside the
+//! paper's figures, and plots the position error and the specific charge (PNG).
 //!
-//! Runs a scenario file (scenarios/*.toml): the plant FMU alone with a constant charge (open
-//! loop), or plant + controller in closed loop. Shows a progress bar, writes the trajectory CSV
-//! and prints a summary.
-//!
-//! `cargo run --release --example formation -- --scenario scenarios/plant_open_loop.toml`
+//! `cargo run --release --example formation -- --scenario scenarios/paper2_sec42_hybrid4_elliptic.toml`
+
+mod cosim;
 
 use clap::Parser;
-use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
-use fmi::traits::FmiImport;
 use indicatif::{ProgressBar, ProgressStyle};
-use lorentz_formation::scenario::{Scenario, Value};
-use std::collections::HashMap;
+use lorentz_formation::scenario::Scenario;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(about = "Closed-loop Lorentz formation co-simulation through FMI 2.0")]
+#[command(about = "Lorentz formation co-simulation through FMI 2.0")]
 struct Args {
     /// Scenario file.
-    #[arg(long, default_value = "scenarios/plant_open_loop.toml")]
+    #[arg(long, default_value = "scenarios/paper2_sec42_hybrid4_elliptic.toml")]
     scenario: PathBuf,
-    /// Folder holding FormationPlant.fmu (and HybridLqrController.fmu).
+    /// Folder holding FormationPlant.fmu and HybridLqrController.fmu.
     #[arg(long, default_value = "target/fmu/fmi2")]
     fmu_dir: PathBuf,
     /// Output folder (default results/<scenario name>).
@@ -34,65 +31,12 @@ struct Args {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// No PNG plots.
+    #[arg(long)]
+    no_plots: bool,
 }
 
-/// One FMU instance with its value references by name.
-struct Slave {
-    inst: InstanceCS,
-    vars: HashMap<String, (u32, char)>,
-    _import: Fmi2Import,
-}
-
-impl Slave {
-    fn load(path: &Path, name: &str) -> Result<Slave, String> {
-        let import: Fmi2Import =
-            fmi::import::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let vars = import
-            .model_description()
-            .model_variables
-            .variables
-            .iter()
-            .map(|v| {
-                use fmi::fmi2::schema::ScalarVariableElement as E;
-                let ty = match v.elem {
-                    E::Real(_) => 'R',
-                    E::Integer(_) => 'I',
-                    E::Boolean(_) => 'B',
-                    _ => '?',
-                };
-                (v.name.clone(), (v.value_reference, ty))
-            })
-            .collect();
-        let inst =
-            import.instantiate_cs(name, false, true).map_err(|e| format!("instantiate {name}: {e}"))?;
-        Ok(Slave { inst, vars, _import: import })
-    }
-
-    fn vr(&self, name: &str) -> Result<(u32, char), String> {
-        self.vars.get(name).copied().ok_or_else(|| format!("no variable {name}"))
-    }
-
-    fn vrs(&self, names: &[&str]) -> Result<Vec<u32>, String> {
-        names.iter().map(|n| self.vr(n).map(|v| v.0)).collect()
-    }
-
-    fn set(&mut self, name: &str, value: &Value) -> Result<(), String> {
-        let (vr, ty) = self.vr(name)?;
-        let r = match (ty, value) {
-            ('R', v) => self.inst.set_real(&[vr], &[v.as_f64()]),
-            ('I', Value::Int(i)) => self.inst.set_integer(&[vr], &[*i as i32]),
-            ('B', Value::Bool(b)) => self.inst.set_boolean(&[vr], &[*b as i32]),
-            _ => return Err(format!("{name}: value {value:?} does not match the variable's type")),
-        };
-        r.map(|_| ()).map_err(|e| format!("set {name}: {e:?}"))
-    }
-
-    fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
-        self.inst.get_real(vrs, out).map(|_| ()).map_err(|e| format!("get_real: {e:?}"))
-    }
-}
-
-/// Forwards FMU log messages to stderr.
+/// Forwards FMU warnings and errors to stderr.
 struct StderrLog;
 impl log::Log for StderrLog {
     fn enabled(&self, m: &log::Metadata) -> bool {
@@ -106,8 +50,6 @@ impl log::Log for StderrLog {
     fn flush(&self) {}
 }
 
-const HILL: [&str; 6] = ["rho_x", "rho_y", "rho_z", "rhodot_x", "rhodot_y", "rhodot_z"];
-
 fn main() {
     let _ = log::set_logger(&StderrLog).map(|_| log::set_max_level(log::LevelFilter::Warn));
     if let Err(e) = run(Args::parse()) {
@@ -119,49 +61,76 @@ fn main() {
 fn run(args: Args) -> Result<(), String> {
     let sc = Scenario::load(&args.scenario)?;
     let h = args.comm_step.unwrap_or(sc.comm_step);
-    let stop = sc.orbits * sc.chief_period();
     let out_dir = args.out.unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
-
-    let mut plant = Slave::load(&args.fmu_dir.join("FormationPlant.fmu"), "plant")?;
-    plant.inst.setup_experiment(None, 0.0, Some(stop)).map_err(|e| format!("setup: {e:?}"))?;
-    for (k, v) in &sc.plant {
-        plant.set(k, v)?;
-    }
-    plant.set("q_m", &Value::Real(sc.open_loop_q_m))?;
-    plant.inst.enter_initialization_mode().map_err(|e| format!("plant init: {e:?}"))?;
-    plant.inst.exit_initialization_mode().map_err(|e| format!("plant init: {e:?}"))?;
-
-    let hill_vr = plant.vrs(&HILL)?;
-    let n_steps = (stop / h).ceil() as usize;
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(n_steps as u64) };
+    let stop = sc.orbits * sc.chief_period();
+    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
     bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} steps {elapsed_precise} eta {eta}").unwrap(),
+        ProgressStyle::with_template("{bar:40} {percent:>3}% {elapsed_precise} eta {eta}").unwrap(),
     );
+    let started = std::time::Instant::now();
+    let r = cosim::run(&sc, &args.fmu_dir, h, |t| bar.set_position((1000.0 * t / stop) as u64))?;
+    let wall = started.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+
     let csv_path = out_dir.join("trajectory.csv");
     let mut csv = std::io::BufWriter::new(std::fs::File::create(&csv_path).map_err(|e| e.to_string())?);
-    writeln!(csv, "t,{}", HILL.join(",")).map_err(|e| e.to_string())?;
-    let mut x = [0.0; 6];
-    let started = std::time::Instant::now();
-    let mut t = 0.0;
-    for k in 0..n_steps {
-        plant.get_reals(&hill_vr, &mut x)?;
-        writeln!(csv, "{t:.6},{}", x.map(|v| format!("{v:.9e}")).join(",")).map_err(|e| e.to_string())?;
-        let step = h.min(stop - t);
-        plant.inst.do_step(t, step, true).map_err(|e| format!("plant doStep at t = {t}: {e:?}"))?;
-        t = if k + 1 == n_steps { stop } else { t + step };
-        bar.inc(1);
+    let io = |e: std::io::Error| e.to_string();
+    writeln!(csv, "t,rho_x,rho_y,rho_z,rhodot_x,rhodot_y,rhodot_z,e_x,e_y,e_z,e_vx,e_vy,e_vz,q_m,f_ct")
+        .map_err(io)?;
+    for (s, x) in r.samples.iter().zip(&r.hill) {
+        let mut row = vec![format!("{:.6}", s.t)];
+        row.extend(x.iter().chain(s.e.iter()).chain([s.q_m, s.f_ct].iter()).map(|v| format!("{v:.9e}")));
+        writeln!(csv, "{}", row.join(",")).map_err(io)?;
     }
-    plant.get_reals(&hill_vr, &mut x)?;
-    writeln!(csv, "{t:.6},{}", x.map(|v| format!("{v:.9e}")).join(",")).map_err(|e| e.to_string())?;
-    csv.flush().map_err(|e| e.to_string())?;
-    bar.finish_and_clear();
-    plant.inst.terminate().map_err(|e| format!("terminate: {e:?}"))?;
-    println!("scenario      {} ({})", sc.name, sc.description);
-    println!("horizon       {stop:.1} s ({} orbits), communication step {h} s, {n_steps} steps", sc.orbits);
-    println!("wall time     {:.3} s", started.elapsed().as_secs_f64());
-    println!("final rho_H   [{:.3}, {:.3}, {:.3}] m", x[0], x[1], x[2]);
-    println!("final rhodot  [{:.6}, {:.6}, {:.6}] m/s", x[3], x[4], x[5]);
-    println!("trajectory    {}", csv_path.display());
+    csv.flush().map_err(io)?;
+
+    println!("scenario        {}: {}", sc.name, sc.description);
+    println!(
+        "horizon         {:.1} s ({} orbits), communication step {h} s, {} steps",
+        r.stop, sc.orbits, r.steps
+    );
+    println!("wall time       {wall:.3} s");
+    let last = r.hill.last().expect("at least one sample");
+    println!("final rho_H     [{:.3}, {:.3}, {:.3}] m", last[0], last[1], last[2]);
+    if let Some(m) = &r.metrics {
+        let json = serde_json::to_string_pretty(m).map_err(|e| e.to_string())?;
+        std::fs::write(out_dir.join("metrics.json"), json).map_err(io)?;
+        let paper = |k: &str| sc.paper.get(k).map_or("-".to_string(), |v| format!("{v:.3e}"));
+        println!("{:<34} {:>12} {:>12}", "measure", "ours", "paper");
+        for (label, key, v) in [
+            ("hybrid cost J", "cost", m.cost),
+            ("RMS specific charge [C/kg]", "rms_charge", m.rms_charge),
+            ("RMS Lorentz accel. [N/kg]", "rms_lorentz", m.rms_lorentz),
+            ("impulse RMS [N s/kg]", "impulse_rms", m.impulse_rms),
+            ("RMS position error [m]", "rms_position", m.rms_position),
+            ("RMS velocity error [m/s]", "rms_velocity", m.rms_velocity),
+            ("max |e_x| [m]", "max_x", m.max_position[0]),
+            ("max |e_y| [m]", "max_y", m.max_position[1]),
+            ("max |e_z| [m]", "max_z", m.max_position[2]),
+            ("mean |dv| per orbit [m/s]", "dv_per_orbit", m.dv_per_orbit),
+            ("max |q_m| [C/kg]", "max_charge", m.max_charge),
+        ] {
+            println!("{label:<34} {v:>12.3e} {:>12}", paper(key));
+        }
+        println!("impulses        {}", m.impulses);
+        if !args.no_plots {
+            cosim::plot::time_series(
+                &out_dir.join("position_error.png"),
+                "position error e_H [m]",
+                &r.samples,
+                |s| [s.e[0], s.e[1], s.e[2]].to_vec(),
+                &["x", "y", "z"],
+            )?;
+            cosim::plot::time_series(
+                &out_dir.join("specific_charge.png"),
+                "specific charge q/m [C/kg]",
+                &r.samples,
+                |s| vec![s.q_m],
+                &["q/m"],
+            )?;
+        }
+    }
+    println!("results         {}", out_dir.display());
     Ok(())
 }

@@ -8,6 +8,7 @@ pub mod analysis;
 pub mod astro;
 pub mod control;
 pub mod fmi;
+pub mod metrics;
 pub mod models;
 pub mod plant;
 pub mod scenario;

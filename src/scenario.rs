@@ -47,6 +47,10 @@ pub struct Scenario {
     pub plant: BTreeMap<String, Value>,
     /// Controller FMU parameters by variable name; absent for an open-loop run.
     pub controller: Option<BTreeMap<String, Value>>,
+    /// With a controller: the deputy starts on the controller's reference plus this offset
+    /// [δρ_H0 (m); δρ̇_H0 (m/s)] (paper 2, Sec. 4.1). Without one, the plant's own parameters hold.
+    #[serde(default)]
+    pub deputy_offset: [f64; 6],
     /// The paper's reported figures, for the side-by-side table (name -> value).
     #[serde(default)]
     pub paper: BTreeMap<String, f64>,

@@ -3,7 +3,9 @@
 
 use lorentz_formation::astro::constants::MU_EARTH;
 use lorentz_formation::astro::magnetic_field::DipoleParams;
-use lorentz_formation::control::hybrid_lqr::{Eq16Reading, HybridLqr, Reference, Weights, impulse_times};
+use lorentz_formation::control::hybrid_lqr::{
+    Eq16Reading, HybridLqr, Reference, RiccatiGrid, Weights, impulse_times,
+};
 use lorentz_formation::control::linear_model::{CartesianModel, KeplerOrbit, b_ds};
 use lorentz_formation::control::riccati::Side;
 use nalgebra::{Matrix3, Vector6};
@@ -27,7 +29,7 @@ fn design(per_orbit: usize, orbits: f64, h: f64, store_every: usize) -> HybridLq
     let t_f = orbits * orbit.period();
     let impulses = impulse_times(per_orbit, 0.0, orbit.period(), t_f);
     let reference = Reference::Elliptic { r_pco: 2000.0, reading: Eq16Reading::Nominal };
-    HybridLqr::design(model, orbit, reference, weights, impulses, t_f, h, store_every)
+    HybridLqr::design(model, orbit, reference, weights, impulses, t_f, RiccatiGrid { step: h, store_every })
 }
 
 /// Closes the loop on ė = A e + B_ct u (eq. 10a) with the jumps of eq. 10b, RK4 at step `dt`,
@@ -76,8 +78,13 @@ fn linear_closed_loop_cost_equals_riccati_cost_to_go() {
         let predicted = c.cost_to_go(0.0, &e0);
         let realized = linear_closed_loop_cost(&c, e0, 1.0);
         let rel = ((realized - predicted) / predicted).abs();
-        eprintln!("{per_orbit} impulses/orbit: J = {realized:.9e}, ½e0ᵀP(0⁻)e0 = {predicted:.9e}, rel {rel:.2e}");
-        assert!(rel < 1e-6, "{per_orbit} impulses/orbit: realized {realized:e} vs predicted {predicted:e} (rel {rel:e})");
+        eprintln!(
+            "{per_orbit} impulses/orbit: J = {realized:.9e}, ½e0ᵀP(0⁻)e0 = {predicted:.9e}, rel {rel:.2e}"
+        );
+        assert!(
+            rel < 1e-6,
+            "{per_orbit} impulses/orbit: realized {realized:e} vs predicted {predicted:e} (rel {rel:e})"
+        );
     }
 }
 
@@ -92,4 +99,3 @@ fn riccati_pass_converges_with_step() {
     }
     assert!(worst < 1e-6, "P(t) with 2 s vs 1 s RK4 steps differs by {worst:e} relative");
 }
-

@@ -70,6 +70,15 @@ pub struct HybridLqr {
     pub riccati: HybridRiccati,
 }
 
+/// Integration and storage grid of the Riccati pass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RiccatiGrid {
+    /// RK4 step [s].
+    pub step: f64,
+    /// P is stored every this many steps.
+    pub store_every: usize,
+}
+
 /// Impulse times t_k = t_first + k T/N in [0, t_f) (paper 2, Sec. 4.2 and 4.4).
 pub fn impulse_times(per_orbit: usize, first: f64, period: f64, t_f: f64) -> Vec<f64> {
     if per_orbit == 0 {
@@ -80,8 +89,7 @@ pub fn impulse_times(per_orbit: usize, first: f64, period: f64, t_f: f64) -> Vec
 }
 
 impl HybridLqr {
-    /// Designs the controller: solves the hybrid Riccati equation (eq. 19) with RK4 step `h`,
-    /// storing P every `store_every` steps.
+    /// Designs the controller: solves the hybrid Riccati equation (eq. 19) on `grid`.
     pub fn design(
         model: CartesianModel,
         nominal: KeplerOrbit,
@@ -89,17 +97,29 @@ impl HybridLqr {
         weights: Weights,
         impulses: Vec<f64>,
         t_f: f64,
-        h: f64,
-        store_every: usize,
+        grid: RiccatiGrid,
     ) -> HybridLqr {
         let b = |t: f64| model.b_ct(t);
         let cont = ContinuousProblem { a: model.a_ct(), b: &b, q: weights.q_ct, r: weights.r_ct };
-        let riccati = HybridRiccati::solve(&cont, &weights.impulse_problem(), &weights.s, &impulses, t_f, h, store_every);
+        let riccati = HybridRiccati::solve(
+            &cont,
+            &weights.impulse_problem(),
+            &weights.s,
+            &impulses,
+            t_f,
+            grid.step,
+            grid.store_every,
+        );
         HybridLqr { model, nominal, reference, weights, impulses, t_f, riccati }
     }
 
     /// Reference state (ρ_ref, ρ̇_ref) at time t from the measured chief state.
-    pub fn reference_state(&self, t: f64, r_c: &Vector3<f64>, v_c: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    pub fn reference_state(
+        &self,
+        t: f64,
+        r_c: &Vector3<f64>,
+        v_c: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
         match self.reference {
             Reference::Circular { r_pco, alpha0 } => {
                 let orbit = &self.model.orbit;

@@ -49,7 +49,14 @@ impl KeplerOrbit {
 
     /// ECI position and velocity at time t (Kepler's equation solved, Sec. 4.1).
     pub fn state(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let el = Elements { a: self.a, e: self.e, i: self.i, raan: self.raan, argp: self.argp, nu: self.true_anomaly(t) };
+        let el = Elements {
+            a: self.a,
+            e: self.e,
+            i: self.i,
+            raan: self.raan,
+            argp: self.argp,
+            nu: self.true_anomaly(t),
+        };
         kepler::elements_to_state(self.mu, &el)
     }
 }

@@ -67,7 +67,9 @@ impl ImpulseProblem {
     /// P(t_k⁻) from P(t_k⁺) (eq. 19b).
     pub fn jump(&self, p_plus: &Matrix6<f64>) -> Matrix6<f64> {
         let pb = p_plus * self.b;
-        let k = (self.r + self.b.transpose() * pb).try_inverse().expect("R_ds + B_dsᵀ P B_ds is positive definite");
+        let k = (self.r + self.b.transpose() * pb)
+            .try_inverse()
+            .expect("R_ds + B_dsᵀ P B_ds is positive definite");
         self.q + p_plus - pb * k * pb.transpose()
     }
 
@@ -75,7 +77,9 @@ impl ImpulseProblem {
     /// the equivalent form −(R_ds + B_dsᵀ P⁺ B_ds)⁻¹ B_dsᵀ P⁺ e⁻.
     pub fn impulse(&self, p_plus: &Matrix6<f64>, e_minus: &Vector6<f64>) -> nalgebra::Vector3<f64> {
         let pb = p_plus * self.b;
-        let k = (self.r + self.b.transpose() * pb).try_inverse().expect("R_ds + B_dsᵀ P B_ds is positive definite");
+        let k = (self.r + self.b.transpose() * pb)
+            .try_inverse()
+            .expect("R_ds + B_dsᵀ P B_ds is positive definite");
         -(k * pb.transpose() * e_minus)
     }
 }
@@ -150,16 +154,17 @@ impl HybridRiccati {
             }
         }
         segments.reverse();
-        let p0_minus = impulses.iter().any(|&t| t == 0.0).then(|| pack(&imp.jump(&p)));
+        let p0_minus = impulses.contains(&0.0).then(|| pack(&imp.jump(&p)));
         HybridRiccati { segments, p0_minus, t_f }
     }
 
     /// P at time t (cubic Hermite between nodes); at an impulse time, `side` picks P(t⁻) or P(t⁺).
     pub fn p(&self, t: f64, side: Side) -> Matrix6<f64> {
-        if t <= 0.0 && side == Side::Before {
-            if let Some(p) = &self.p0_minus {
-                return unpack(p);
-            }
+        if t <= 0.0
+            && side == Side::Before
+            && let Some(p) = &self.p0_minus
+        {
+            return unpack(p);
         }
         let t = t.clamp(0.0, self.t_f);
         // The segment whose [t0, t1) holds t; at a boundary Before means the earlier segment.
@@ -180,14 +185,20 @@ impl HybridRiccati {
         );
         let mut out = [0.0; 21];
         for (j, o) in out.iter_mut().enumerate() {
-            *o = h00 * s.p[k][j] + h10 * s.h * s.p_dot[k][j] + h01 * s.p[k + 1][j] + h11 * s.h * s.p_dot[k + 1][j];
+            *o = h00 * s.p[k][j]
+                + h10 * s.h * s.p_dot[k][j]
+                + h01 * s.p[k + 1][j]
+                + h11 * s.h * s.p_dot[k + 1][j];
         }
         unpack(&out)
     }
 
     /// Bytes held by the stored solution.
     pub fn memory_bytes(&self) -> usize {
-        self.segments.iter().map(|s| (s.p.len() + s.p_dot.len()) * std::mem::size_of::<Packed>()).sum::<usize>()
+        self.segments
+            .iter()
+            .map(|s| (s.p.len() + s.p_dot.len()) * std::mem::size_of::<Packed>())
+            .sum::<usize>()
             + std::mem::size_of::<Self>()
             + self.segments.len() * std::mem::size_of::<Segment>()
     }

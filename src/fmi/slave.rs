@@ -162,6 +162,8 @@ impl<M: Model> Slave for ModelSlave<M> {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        // Models act on the outputs of this point (e.g. the commanded impulse): make them current.
+        self.refresh();
         self.outputs_stale = true;
         self.model.do_step(t, h)
     }

@@ -5,7 +5,9 @@ use super::plant::ChiefOrbit;
 use crate::analysis::gramian;
 use crate::astro::constants::{MU_EARTH, R_EARTH};
 use crate::astro::magnetic_field::DipoleParams;
-use crate::control::hybrid_lqr::{Eq16Reading, HybridLqr, Measurement, Reference, Weights, impulse_times};
+use crate::control::hybrid_lqr::{
+    Eq16Reading, HybridLqr, Measurement, Reference, RiccatiGrid, Weights, impulse_times,
+};
 use crate::control::linear_model::{CartesianModel, KeplerOrbit};
 use crate::fmi::bytes::{ByteReader, ByteWriter};
 use crate::fmi::model::{Causality, DefaultExperiment, Feedthrough, Model, Table, Variable};
@@ -107,7 +109,12 @@ impl ControllerParams {
                 return Err(format!("{name} = {v} must be positive"));
             }
         }
-        for (name, v) in [("S_pos", self.s[0]), ("S_vel", self.s[1]), ("first_impulse", self.first_impulse), ("gramian_orbits", self.gramian_orbits)] {
+        for (name, v) in [
+            ("S_pos", self.s[0]),
+            ("S_vel", self.s[1]),
+            ("first_impulse", self.first_impulse),
+            ("gramian_orbits", self.gramian_orbits),
+        ] {
             if v.is_nan() || v < 0.0 {
                 return Err(format!("{name} = {v} must be non-negative"));
             }
@@ -116,19 +123,30 @@ impl ControllerParams {
             return Err(format!("reference = {} must be 0 (circular) or 1 (elliptic)", self.reference));
         }
         if !(0..=1).contains(&self.eq16_reading) {
-            return Err(format!("eq16_reading = {} must be 0 (osculating) or 1 (nominal)", self.eq16_reading));
+            return Err(format!(
+                "eq16_reading = {} must be 0 (osculating) or 1 (nominal)",
+                self.eq16_reading
+            ));
         }
         if self.reference == 1 && self.chief.e <= 0.0 {
-            return Err("chief_e = 0 with reference = 1: eq. 16 divides by e; use the circular reference".into());
+            return Err(
+                "chief_e = 0 with reference = 1: eq. 16 divides by e; use the circular reference".into()
+            );
         }
         if !(0..=1000).contains(&self.impulses_per_orbit) {
             return Err(format!("impulses_per_orbit = {} must lie in 0..=1000", self.impulses_per_orbit));
         }
         if !(1..=1_000_000).contains(&self.riccati_store_every) {
-            return Err(format!("riccati_store_every = {} must lie in 1..=1000000", self.riccati_store_every));
+            return Err(format!(
+                "riccati_store_every = {} must lie in 1..=1000000",
+                self.riccati_store_every
+            ));
         }
         if self.horizon_orbits * self.period() / self.riccati_step > 1e8 {
-            return Err(format!("riccati_step = {} s is too small for the horizon (over 1e8 steps)", self.riccati_step));
+            return Err(format!(
+                "riccati_step = {} s is too small for the horizon (over 1e8 steps)",
+                self.riccati_step
+            ));
         }
         Ok(())
     }
@@ -148,7 +166,10 @@ impl ControllerParams {
     pub fn design(&self) -> HybridLqr {
         let nominal = self.nominal_orbit();
         let (orbit, reference) = if self.reference == 0 {
-            (KeplerOrbit { e: 0.0, ..nominal }, Reference::Circular { r_pco: self.r_pco, alpha0: self.alpha0 })
+            (
+                KeplerOrbit { e: 0.0, ..nominal },
+                Reference::Circular { r_pco: self.r_pco, alpha0: self.alpha0 },
+            )
         } else {
             let reading = if self.eq16_reading == 0 { Eq16Reading::Osculating } else { Eq16Reading::Nominal };
             (nominal, Reference::Elliptic { r_pco: self.r_pco, reading })
@@ -167,8 +188,17 @@ impl ControllerParams {
             weights.q_ct = q_ct;
             weights.q_ds = q_ds;
         }
-        let impulses = impulse_times(self.impulses_per_orbit as usize, self.first_impulse, self.period(), t_f);
-        HybridLqr::design(model, nominal, reference, weights, impulses, t_f, self.riccati_step, self.riccati_store_every as usize)
+        let impulses =
+            impulse_times(self.impulses_per_orbit as usize, self.first_impulse, self.period(), t_f);
+        HybridLqr::design(
+            model,
+            nominal,
+            reference,
+            weights,
+            impulses,
+            t_f,
+            RiccatiGrid { step: self.riccati_step, store_every: self.riccati_store_every as usize },
+        )
     }
 
     fn gramian_span(&self, t_f: f64) -> f64 {
@@ -225,7 +255,9 @@ impl ControllerModel {
     /// Running cost of eq. 18 up to now, excluding the terminal term.
     fn running_cost(&self) -> f64 {
         let Some(l) = &self.lqr else { return 0.0 };
-        self.cost_continuous + self.cost_impulses + 0.5 * self.pending_half_step * Self::quad(&l.weights.q_ct, &self.cmd.e_minus)
+        self.cost_continuous
+            + self.cost_impulses
+            + 0.5 * self.pending_half_step * Self::quad(&l.weights.q_ct, &self.cmd.e_minus)
     }
 
     fn total_cost(&self) -> f64 {
@@ -318,7 +350,8 @@ impl Model for ControllerModel {
         self.p.validate()?;
         self.lqr = Some(self.p.design());
         self.t = start_time;
-        self.fired = self.lqr.as_ref().map_or(0, |l| l.impulses.partition_point(|&tk| tk < start_time - 1e-6));
+        self.fired =
+            self.lqr.as_ref().map_or(0, |l| l.impulses.partition_point(|&tk| tk < start_time - 1e-6));
         self.cost_continuous = 0.0;
         self.cost_impulses = 0.0;
         self.pending_half_step = 0.0;
@@ -337,7 +370,15 @@ impl Model for ControllerModel {
         }
         let (rho_ref, rho_dot_ref) = l.reference_state(t, &self.m.r_c, &self.m.v_c);
         let next = l.impulses.get(self.fired + pending as usize).copied().unwrap_or(l.t_f);
-        self.cmd = Command { e_minus, rho_ref, rho_dot_ref, q_m: l.charge(t, &e_plus), dv, pending, next_impulse: next };
+        self.cmd = Command {
+            e_minus,
+            rho_ref,
+            rho_dot_ref,
+            q_m: l.charge(t, &e_plus),
+            dv,
+            pending,
+            next_impulse: next,
+        };
     }
 
     fn next_event_time(&self) -> Option<f64> {
@@ -345,16 +386,15 @@ impl Model for ControllerModel {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
-        // The outputs of this point were computed from the current inputs (refreshed by the
-        // FMI layer before any get; refresh here in case none happened).
-        self.update_outputs();
+        // The outputs of this point are current (the FMI layer refreshes them before a step).
         let l = self.lqr.as_ref().ok_or("controller not initialized")?;
         let c = self.cmd;
         let w = &l.weights;
         // Close the trapezoid of the previous step with this point's pre-impulse error.
         self.cost_continuous += 0.5 * self.pending_half_step * Self::quad(&w.q_ct, &c.e_minus);
         if c.pending {
-            self.cost_impulses += 0.5 * (Self::quad(&w.q_ds, &c.e_minus) + (c.dv.transpose() * w.r_ds * c.dv)[0]);
+            self.cost_impulses +=
+                0.5 * (Self::quad(&w.q_ds, &c.e_minus) + (c.dv.transpose() * w.r_ds * c.dv)[0]);
             self.fired += 1;
         }
         let mut e_plus = c.e_minus;

@@ -1,0 +1,111 @@
+//! Performance measures of a closed-loop run (paper 2, the definitions under Table 1, and Table 2).
+
+use nalgebra::{Vector3, Vector6};
+use serde::Serialize;
+
+/// One communication point of a closed-loop run.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Sample {
+    /// Time [s].
+    pub t: f64,
+    /// Tracking error e_H = [δρ_H; δρ̇_H] before any impulse at this point (eq. 17).
+    pub e: Vector6<f64>,
+    /// Specific charge held over the step that starts here [C/kg].
+    pub q_m: f64,
+    /// |f_ct| at this point for that charge [N/kg].
+    pub f_ct: f64,
+}
+
+/// The measures reported in paper 2's Tables 1 and 2.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Metrics {
+    /// Hybrid cost J (eq. 18).
+    pub cost: f64,
+    /// ‖q̂‖: RMS specific charge [C/kg].
+    pub rms_charge: f64,
+    /// ‖f_ct‖: RMS Lorentz acceleration [N/kg].
+    pub rms_lorentz: f64,
+    /// ‖f_ds‖ = sqrt(Σ ν_kᵀν_k / N) [N·s/kg].
+    pub impulse_rms: f64,
+    /// ‖δρ_H‖: RMS position error [m].
+    pub rms_position: f64,
+    /// ‖δρ̇_H‖: RMS velocity error [m/s].
+    pub rms_velocity: f64,
+    /// max |e_H,i| per Hill axis [m].
+    pub max_position: [f64; 3],
+    /// Mean Σ|ν_k| per orbit [m/s].
+    pub dv_per_orbit: f64,
+    /// max |q̂| [C/kg].
+    pub max_charge: f64,
+    /// Number of impulses.
+    pub impulses: usize,
+    /// Horizon [s].
+    pub horizon: f64,
+}
+
+/// Computes the measures over [samples[0].t, samples.last().t]: error RMS by the trapezoid rule,
+/// charge and Lorentz RMS by the rectangle rule (the charge is held over each step).
+pub fn compute(samples: &[Sample], impulses: &[Vector3<f64>], cost: f64, period: f64) -> Metrics {
+    let n = samples.len();
+    if n < 2 {
+        return Metrics { cost, ..Default::default() };
+    }
+    let span = samples[n - 1].t - samples[0].t;
+    let (mut pos, mut vel, mut q2, mut f2) = (0.0, 0.0, 0.0, 0.0);
+    let mut max_position = [0.0f64; 3];
+    let mut max_charge = 0.0f64;
+    for w in samples.windows(2) {
+        let h = w[1].t - w[0].t;
+        let p = |s: &Sample| s.e.fixed_rows::<3>(0).norm_squared();
+        let v = |s: &Sample| s.e.fixed_rows::<3>(3).norm_squared();
+        pos += 0.5 * h * (p(&w[0]) + p(&w[1]));
+        vel += 0.5 * h * (v(&w[0]) + v(&w[1]));
+        q2 += h * w[0].q_m * w[0].q_m;
+        f2 += h * w[0].f_ct * w[0].f_ct;
+    }
+    for s in samples {
+        for (k, m) in max_position.iter_mut().enumerate() {
+            *m = m.max(s.e[k].abs());
+        }
+        max_charge = max_charge.max(s.q_m.abs());
+    }
+    let sum_sq: f64 = impulses.iter().map(|v| v.norm_squared()).sum();
+    let sum_abs: f64 = impulses.iter().map(|v| v.norm()).sum();
+    Metrics {
+        cost,
+        rms_charge: (q2 / span).sqrt(),
+        rms_lorentz: (f2 / span).sqrt(),
+        impulse_rms: if impulses.is_empty() { 0.0 } else { (sum_sq / impulses.len() as f64).sqrt() },
+        rms_position: (pos / span).sqrt(),
+        rms_velocity: (vel / span).sqrt(),
+        max_position,
+        dv_per_orbit: sum_abs / (span / period),
+        max_charge,
+        impulses: impulses.len(),
+        horizon: span,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rms_of_constant_signals() {
+        let samples: Vec<Sample> = (0..=100)
+            .map(|k| Sample {
+                t: k as f64,
+                e: Vector6::new(3.0, 4.0, 0.0, 0.0, 0.0, 2.0),
+                q_m: -1e-3,
+                f_ct: 2e-4,
+            })
+            .collect();
+        let imps = [Vector3::new(0.0, 3.0, 4.0), Vector3::new(0.0, 0.0, 0.0)];
+        let m = compute(&samples, &imps, 7.0, 50.0);
+        assert!((m.rms_position - 5.0).abs() < 1e-12 && (m.rms_velocity - 2.0).abs() < 1e-12);
+        assert!((m.rms_charge - 1e-3).abs() < 1e-15 && (m.rms_lorentz - 2e-4).abs() < 1e-15);
+        assert!((m.impulse_rms - (25.0f64 / 2.0).sqrt()).abs() < 1e-12);
+        assert!((m.dv_per_orbit - 2.5).abs() < 1e-12);
+        assert_eq!(m.max_position, [3.0, 4.0, 0.0]);
+    }
+}
