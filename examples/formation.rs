@@ -34,6 +34,9 @@ struct Args {
     /// No PNG plots.
     #[arg(long)]
     no_plots: bool,
+    /// Override a scenario parameter: `plant.NAME=VALUE` or `controller.NAME=VALUE` (repeatable).
+    #[arg(long = "set", value_name = "FMU.NAME=VALUE")]
+    overrides: Vec<String>,
 }
 
 /// Forwards FMU warnings and errors to stderr.
@@ -59,7 +62,10 @@ fn main() {
 }
 
 fn run(args: Args) -> Result<(), String> {
-    let sc = Scenario::load(&args.scenario)?;
+    let mut sc = Scenario::load(&args.scenario)?;
+    for o in &args.overrides {
+        sc.apply_override(o)?;
+    }
     let h = args.comm_step.unwrap_or(sc.comm_step);
     let out_dir = args.out.unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
@@ -93,6 +99,12 @@ fn run(args: Args) -> Result<(), String> {
     println!("wall time       {wall:.3} s");
     let last = r.hill.last().expect("at least one sample");
     println!("final rho_H     [{:.3}, {:.3}, {:.3}] m", last[0], last[1], last[2]);
+    let params = serde_json::json!({ "plant": r.plant_parameters, "controller": sc.controller, "comm_step": h, "stop_time": r.stop });
+    std::fs::write(
+        out_dir.join("parameters.json"),
+        serde_json::to_string_pretty(&params).map_err(|e| e.to_string())?,
+    )
+    .map_err(io)?;
     if let Some(m) = &r.metrics {
         let json = serde_json::to_string_pretty(m).map_err(|e| e.to_string())?;
         std::fs::write(out_dir.join("metrics.json"), json).map_err(io)?;

@@ -79,7 +79,8 @@ pub fn compute(samples: &[Sample], impulses: &[Vector3<f64>], cost: f64, period:
         rms_position: (pos / span).sqrt(),
         rms_velocity: (vel / span).sqrt(),
         max_position,
-        dv_per_orbit: sum_abs / (span / period),
+        // `+ 0.0`: an empty sum is -0.0.
+        dv_per_orbit: sum_abs / (span / period) + 0.0,
         max_charge,
         impulses: impulses.len(),
         horizon: span,

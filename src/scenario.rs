@@ -1,11 +1,11 @@
 //! Scenarios as data: a TOML file names FMU parameter values for the plant and (optionally) the
 //! controller, the horizon and the communication step. Masters read it; nothing is compiled in.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// A parameter value as written in the scenario file.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(untagged)]
 pub enum Value {
     /// Boolean parameter.
@@ -73,6 +73,28 @@ impl Scenario {
     pub fn load(path: &std::path::Path) -> Result<Scenario, String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         Self::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// Applies `plant.NAME=VALUE` or `controller.NAME=VALUE` (VALUE: true/false, an integer or a
+    /// real, as in the scenario file).
+    pub fn apply_override(&mut self, text: &str) -> Result<(), String> {
+        let (key, value) =
+            text.split_once('=').ok_or_else(|| format!("override {text}: expected FMU.NAME=VALUE"))?;
+        let value: Value =
+            toml::from_str::<std::collections::BTreeMap<String, Value>>(&format!("v = {value}"))
+                .map_err(|e| format!("override {text}: {e}"))?
+                .remove("v")
+                .expect("parsed key");
+        match key.split_once('.') {
+            Some(("plant", name)) => self.plant.insert(name.to_string(), value),
+            Some(("controller", name)) => self
+                .controller
+                .as_mut()
+                .ok_or("override of a controller parameter in an open-loop scenario")?
+                .insert(name.to_string(), value),
+            _ => return Err(format!("override {text}: the name must start with plant. or controller.")),
+        };
+        Ok(())
     }
 
     /// The chief's Keplerian period from the scenario's plant parameters (defaults otherwise).

@@ -128,6 +128,8 @@ pub struct RunResult {
     pub steps: usize,
     /// Chief period [s].
     pub period: f64,
+    /// The plant parameters used, with the deputy's initial state as placed.
+    pub plant_parameters: std::collections::BTreeMap<String, Value>,
 }
 
 /// Runs a scenario from the FMUs in `fmu_dir` with communication step `h`; `progress` is called
@@ -165,17 +167,24 @@ pub fn run(
     };
 
     // Place the deputy on the controller's reference plus the scenario's offset (Sec. 4.1).
+    let mut plant_parameters = sc.plant.clone();
     if let Some(c) = &mut ctrl {
         plant.get(&plant_out, &mut meas)?;
         c.put(&ctrl_in_vr, &meas)?;
         let mut r = [0.0; 6];
         c.get(&ref_vr, &mut r)?;
         for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-            plant.set(&format!("deputy_rho0_{axis}"), &Value::Real(r[k] + sc.deputy_offset[k]))?;
-            plant.set(&format!("deputy_rhodot0_{axis}"), &Value::Real(r[3 + k] + sc.deputy_offset[3 + k]))?;
+            for (name, v) in [
+                (format!("deputy_rho0_{axis}"), r[k] + sc.deputy_offset[k]),
+                (format!("deputy_rhodot0_{axis}"), r[3 + k] + sc.deputy_offset[3 + k]),
+            ] {
+                plant.set(&name, &Value::Real(v))?;
+                plant_parameters.insert(name, Value::Real(v));
+            }
         }
     } else {
         plant.put(&plant_q, &[sc.open_loop_q_m])?;
+        plant_parameters.insert("q_m".into(), Value::Real(sc.open_loop_q_m));
     }
     plant.inst.exit_initialization_mode().map_err(err("plant exit_initialization_mode"))?;
     if let Some(c) = &mut ctrl {
@@ -242,5 +251,5 @@ pub fn run(
         c.inst.terminate().map_err(err("controller terminate"))?;
     }
     let metrics = ctrl.is_some().then(|| metrics::compute(&samples, &impulses, cost, period));
-    Ok(RunResult { samples, hill, impulses, metrics, stop, steps, period })
+    Ok(RunResult { samples, hill, impulses, metrics, stop, steps, period, plant_parameters })
 }
