@@ -216,7 +216,8 @@ pub fn run(
             plant.put(&plant_q, &[out[0]])?;
             plant.put(&plant_dv, &out[3..6])?;
             plant.put_int("impulse_count", count)?;
-            if count != last_count {
+            // An impulse commanded at the last point (the horizon) is never applied.
+            if count != last_count && t < stop - eps {
                 impulses.push(dv);
                 last_count = count;
             }

@@ -1,0 +1,116 @@
+//! Closed loop through the built FMUs (the `fmi` crate's importer, the same master as the main
+//! job) against paper 2's qualitative results: Table 1's ordering, Sec. 4.3's transient,
+//! Sec. 4.4's metre-level errors, and insensitivity to the communication step.
+
+#[path = "../examples/cosim/mod.rs"]
+mod cosim;
+
+use lorentz_formation::scenario::Scenario;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Packages the FMUs once into a private folder (fmu_build builds the cdylib itself).
+fn fmu_dir() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let out = root.join("target").join("test-fmus-closed-loop");
+        let status = std::process::Command::new(env!("CARGO"))
+            .args(["run", "--release", "-q", "-p", "fmu_build", "--", "--out"])
+            .arg(&out)
+            .current_dir(root)
+            .status()
+            .expect("run fmu_build");
+        assert!(status.success(), "fmu_build failed");
+        out.join("fmi2")
+    })
+}
+
+fn scenario(name: &str) -> Scenario {
+    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(format!("{name}.toml"))).unwrap()
+}
+
+fn run(sc: &Scenario, h: f64) -> cosim::RunResult {
+    cosim::run(sc, fmu_dir(), h, |_| {}).unwrap_or_else(|e| panic!("{}: {e}", sc.name))
+}
+
+fn position_error(s: &lorentz_formation::metrics::Sample) -> f64 {
+    s.e.fixed_rows::<3>(0).norm()
+}
+
+/// Table 1's ordering with the deputy started on the reference: 4-impulse elliptic beats
+/// Lorentz-only elliptic, which beats 4-impulse circular, in RMS position error; adding impulses
+/// lowers the RMS specific charge.
+#[test]
+fn table1_ordering_of_the_three_controllers() {
+    let m = |name: &str| {
+        let sc = scenario(name);
+        run(&sc, sc.comm_step).metrics.expect("closed loop")
+    };
+    let (hyb, lor, circ) =
+        (m("paper2_sec42_hybrid4_elliptic"), m("paper2_sec42_lorentz_elliptic"), m("paper2_sec42_hybrid4_circular"));
+    eprintln!(
+        "RMS position: hybrid elliptic {:.2} m, Lorentz elliptic {:.2} m, hybrid circular {:.2} m",
+        hyb.rms_position, lor.rms_position, circ.rms_position
+    );
+    eprintln!("RMS charge: hybrid elliptic {:.3e}, Lorentz elliptic {:.3e} C/kg", hyb.rms_charge, lor.rms_charge);
+    assert!(hyb.rms_position < lor.rms_position && lor.rms_position < circ.rms_position);
+    assert!(hyb.rms_charge < lor.rms_charge);
+    assert_eq!((hyb.impulses, lor.impulses, circ.impulses), (40, 0, 40));
+}
+
+/// Sec. 4.3: from a [0.2 0.2 0.2] km offset the hybrid controller is back at its steady tracking
+/// level (under 50 m, from 346 m) after one orbit; the Lorentz-only one stays beyond 100 m for most
+/// of the horizon.
+#[test]
+fn sec43_hybrid_removes_the_offset_lorentz_only_does_not() {
+    let hyb = scenario("paper2_sec43_offset_hybrid4_elliptic");
+    let r = run(&hyb, hyb.comm_step);
+    let initial = position_error(&r.samples[0]);
+    assert!((initial - 346.41).abs() < 0.01, "initial offset {initial} m");
+    let after_one_orbit = r.samples.iter().filter(|s| s.t >= r.period).map(position_error).fold(0.0, f64::max);
+    eprintln!("hybrid: max |e| after one orbit {after_one_orbit:.2} m");
+    assert!(after_one_orbit < 50.0, "hybrid: max |e| after one orbit {after_one_orbit} m");
+
+    let lor = scenario("paper2_sec43_offset_lorentz_elliptic");
+    let r = run(&lor, lor.comm_step);
+    let far = r.samples.iter().filter(|s| position_error(s) > 100.0).count() as f64 / r.samples.len() as f64;
+    eprintln!("Lorentz-only: |e| > 100 m for {:.1} % of the horizon", 100.0 * far);
+    assert!(far > 0.5, "Lorentz-only tracks within 100 m for {:.1} % of the time", 100.0 * (1.0 - far));
+}
+
+/// Sec. 4.4: 20 impulses per orbit with the Gramian weights keep the errors at the metre level
+/// (paper: 1.2 m, 10.1 m, 1.7 m max per Hill axis).
+#[test]
+fn sec44_twenty_impulses_give_metre_level_errors() {
+    let sc = scenario("paper2_sec44_hybrid20_gramian");
+    let m = run(&sc, sc.comm_step).metrics.expect("closed loop");
+    eprintln!("Sec. 4.4 max |e| per axis {:?} m, RMS {:.2} m", m.max_position, m.rms_position);
+    assert_eq!(m.impulses, 200);
+    assert!(m.max_position.iter().all(|&e| e < 15.0), "max per axis {:?} m", m.max_position);
+    assert!(m.rms_position < 10.0);
+}
+
+/// Communication step 0.1 s against 1 s: the RMS position error moves by less than 2 %.
+#[test]
+fn communication_step_changes_rms_error_by_less_than_two_percent() {
+    let sc = scenario("paper2_sec42_hybrid4_elliptic");
+    let (fine, coarse) = (run(&sc, 0.1).metrics.unwrap(), run(&sc, 1.0).metrics.unwrap());
+    let rel = (coarse.rms_position - fine.rms_position).abs() / fine.rms_position;
+    eprintln!("RMS position {:.4} m at 0.1 s, {:.4} m at 1 s: {:.3} %", fine.rms_position, coarse.rms_position, 100.0 * rel);
+    assert!(rel < 0.02);
+}
+
+/// Every impulse lands on a communication point at its scheduled time t_k = k T/4, even when the
+/// communication step does not divide T/4.
+#[test]
+fn impulses_land_on_their_times() {
+    let mut sc = scenario("paper2_sec42_hybrid4_elliptic");
+    sc.orbits = 1.0;
+    let r = run(&sc, 7.0);
+    assert_eq!(r.impulses.len(), 4);
+    for k in 0..4 {
+        let tk = k as f64 * r.period / 4.0;
+        assert!(r.samples.iter().any(|s| (s.t - tk).abs() < 1e-6), "no communication point at t_{k} = {tk}");
+    }
+}
