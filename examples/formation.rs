@@ -85,9 +85,11 @@ fn run(args: Args) -> Result<(), String> {
     writeln!(csv, "t,rho_x,rho_y,rho_z,rhodot_x,rhodot_y,rhodot_z,e_x,e_y,e_z,e_vx,e_vy,e_vz,q_m,f_ct")
         .map_err(io)?;
     for (s, x) in r.samples.iter().zip(&r.hill) {
-        let mut row = vec![format!("{:.6}", s.t)];
-        row.extend(x.iter().chain(s.e.iter()).chain([s.q_m, s.f_ct].iter()).map(|v| format!("{v:.9e}")));
-        writeln!(csv, "{}", row.join(",")).map_err(io)?;
+        write!(csv, "{:.6}", s.t).map_err(io)?;
+        for v in x.iter().chain(s.e.iter()).chain([s.q_m, s.f_ct].iter()) {
+            write!(csv, ",{v:e}").map_err(io)?;
+        }
+        writeln!(csv).map_err(io)?;
     }
     csv.flush().map_err(io)?;
 

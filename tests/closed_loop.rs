@@ -27,7 +27,8 @@ fn fmu_dir() -> &'static Path {
 }
 
 fn scenario(name: &str) -> Scenario {
-    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(format!("{name}.toml"))).unwrap()
+    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(format!("{name}.toml")))
+        .unwrap()
 }
 
 fn run(sc: &Scenario, h: f64) -> cosim::RunResult {
@@ -47,13 +48,19 @@ fn table1_ordering_of_the_three_controllers() {
         let sc = scenario(name);
         run(&sc, sc.comm_step).metrics.expect("closed loop")
     };
-    let (hyb, lor, circ) =
-        (m("paper2_sec42_hybrid4_elliptic"), m("paper2_sec42_lorentz_elliptic"), m("paper2_sec42_hybrid4_circular"));
+    let (hyb, lor, circ) = (
+        m("paper2_sec42_hybrid4_elliptic"),
+        m("paper2_sec42_lorentz_elliptic"),
+        m("paper2_sec42_hybrid4_circular"),
+    );
     eprintln!(
         "RMS position: hybrid elliptic {:.2} m, Lorentz elliptic {:.2} m, hybrid circular {:.2} m",
         hyb.rms_position, lor.rms_position, circ.rms_position
     );
-    eprintln!("RMS charge: hybrid elliptic {:.3e}, Lorentz elliptic {:.3e} C/kg", hyb.rms_charge, lor.rms_charge);
+    eprintln!(
+        "RMS charge: hybrid elliptic {:.3e}, Lorentz elliptic {:.3e} C/kg",
+        hyb.rms_charge, lor.rms_charge
+    );
     assert!(hyb.rms_position < lor.rms_position && lor.rms_position < circ.rms_position);
     assert!(hyb.rms_charge < lor.rms_charge);
     assert_eq!((hyb.impulses, lor.impulses, circ.impulses), (40, 0, 40));
@@ -68,7 +75,8 @@ fn sec43_hybrid_removes_the_offset_lorentz_only_does_not() {
     let r = run(&hyb, hyb.comm_step);
     let initial = position_error(&r.samples[0]);
     assert!((initial - 346.41).abs() < 0.01, "initial offset {initial} m");
-    let after_one_orbit = r.samples.iter().filter(|s| s.t >= r.period).map(position_error).fold(0.0, f64::max);
+    let after_one_orbit =
+        r.samples.iter().filter(|s| s.t >= r.period).map(position_error).fold(0.0, f64::max);
     eprintln!("hybrid: max |e| after one orbit {after_one_orbit:.2} m");
     assert!(after_one_orbit < 50.0, "hybrid: max |e| after one orbit {after_one_orbit} m");
 
@@ -97,7 +105,12 @@ fn communication_step_changes_rms_error_by_less_than_two_percent() {
     let sc = scenario("paper2_sec42_hybrid4_elliptic");
     let (fine, coarse) = (run(&sc, 0.1).metrics.unwrap(), run(&sc, 1.0).metrics.unwrap());
     let rel = (coarse.rms_position - fine.rms_position).abs() / fine.rms_position;
-    eprintln!("RMS position {:.4} m at 0.1 s, {:.4} m at 1 s: {:.3} %", fine.rms_position, coarse.rms_position, 100.0 * rel);
+    eprintln!(
+        "RMS position {:.4} m at 0.1 s, {:.4} m at 1 s: {:.3} %",
+        fine.rms_position,
+        coarse.rms_position,
+        100.0 * rel
+    );
     assert!(rel < 0.02);
 }
 

@@ -18,7 +18,7 @@ fn paper2_orbit() -> KeplerOrbit {
 /// Paper 2, Sec. 4.2 weights, elliptic model, `per_orbit` impulses from t = 0, horizon in orbits.
 fn design(per_orbit: usize, orbits: f64, h: f64, store_every: usize) -> HybridLqr {
     let orbit = paper2_orbit();
-    let model = CartesianModel { orbit, field: DipoleParams::default() };
+    let model = CartesianModel::new(orbit, DipoleParams::default());
     let weights = Weights {
         s: Weights::block(1e6, 1e6),
         q_ct: Weights::block(1e2, 1e5),

@@ -88,15 +88,15 @@ impl Slave {
     }
 
     /// Reads one Integer.
-    pub fn get_int(&mut self, name: &str) -> Result<i32, String> {
+    pub fn get_int(&mut self, vr: u32) -> Result<i32, String> {
         let mut v = [0];
-        self.inst.get_integer(&[self.vr(name)?.0], &mut v).map_err(err("get_integer"))?;
+        self.inst.get_integer(&[vr], &mut v).map_err(err("get_integer"))?;
         Ok(v[0])
     }
 
     /// Writes one Integer.
-    pub fn put_int(&mut self, name: &str, v: i32) -> Result<(), String> {
-        self.inst.set_integer(&[self.vr(name)?.0], &[v]).map(|_| ()).map_err(err("set_integer"))
+    pub fn put_int(&mut self, vr: u32, v: i32) -> Result<(), String> {
+        self.inst.set_integer(&[vr], &[v]).map(|_| ()).map_err(err("set_integer"))
     }
 
     fn init(&mut self, stop: f64, params: &std::collections::BTreeMap<String, Value>) -> Result<(), String> {
@@ -148,6 +148,7 @@ pub fn run(
     let f_l = plant.vrs(&names(&["f_L"]))?;
     let plant_q = plant.vrs(&["q_m".to_string()])?;
     let plant_dv = plant.vrs(&names(&["dv"]))?;
+    let plant_count = plant.vr("impulse_count")?.0;
     let mut meas = [0.0; 12];
 
     let mut ctrl = match &sc.controller {
@@ -161,9 +162,14 @@ pub fn run(
     let ctrl_in = names(&["rho", "rhodot", "r_c", "v_c"]);
     let mut ctrl_out_names = vec!["q_m".to_string(), "next_impulse_time".to_string(), "J".to_string()];
     ctrl_out_names.extend(names(&["dv", "e_pos", "e_vel"]));
-    let (ctrl_in_vr, ctrl_out_vr, ref_vr) = match &ctrl {
-        Some(c) => (c.vrs(&ctrl_in)?, c.vrs(&ctrl_out_names)?, c.vrs(&names(&["rho_ref", "rhodot_ref"]))?),
-        None => (vec![], vec![], vec![]),
+    let (ctrl_in_vr, ctrl_out_vr, ref_vr, ctrl_count) = match &ctrl {
+        Some(c) => (
+            c.vrs(&ctrl_in)?,
+            c.vrs(&ctrl_out_names)?,
+            c.vrs(&names(&["rho_ref", "rhodot_ref"]))?,
+            c.vr("impulse_count")?.0,
+        ),
+        None => (vec![], vec![], vec![], 0),
     };
 
     // Place the deputy on the controller's reference plus the scenario's offset (Sec. 4.1).
@@ -192,8 +198,9 @@ pub fn run(
     }
 
     let mut out = vec![0.0; ctrl_out_vr.len()];
-    let mut samples = Vec::new();
-    let mut hill = Vec::new();
+    let capacity = (stop / h).ceil() as usize + 64;
+    let mut samples = Vec::with_capacity(capacity);
+    let mut hill = Vec::with_capacity(capacity);
     let mut impulses = Vec::new();
     let mut last_count = 0;
     let mut t = 0.0;
@@ -207,7 +214,7 @@ pub fn run(
         if let Some(c) = &mut ctrl {
             c.put(&ctrl_in_vr, &meas)?;
             c.get(&ctrl_out_vr, &mut out)?;
-            let count = c.get_int("impulse_count")?;
+            let count = c.get_int(ctrl_count)?;
             sample.q_m = out[0];
             next_event = out[1];
             cost = out[2];
@@ -215,7 +222,7 @@ pub fn run(
             sample.e = Vector6::from_column_slice(&out[6..12]);
             plant.put(&plant_q, &[out[0]])?;
             plant.put(&plant_dv, &out[3..6])?;
-            plant.put_int("impulse_count", count)?;
+            plant.put_int(plant_count, count)?;
             // An impulse commanded at the last point (the horizon) is never applied.
             if count != last_count && t < stop - eps {
                 impulses.push(dv);
@@ -236,9 +243,9 @@ pub fn run(
         if next_event > t + eps && next_event < t + step - eps {
             step = next_event - t;
         }
-        plant.inst.do_step(t, step, true).map_err(err(&format!("plant doStep at t = {t}")))?;
+        plant.inst.do_step(t, step, true).map_err(|e| format!("plant doStep at t = {t}: {e:?}"))?;
         if let Some(c) = &mut ctrl {
-            c.inst.do_step(t, step, true).map_err(err(&format!("controller doStep at t = {t}")))?;
+            c.inst.do_step(t, step, true).map_err(|e| format!("controller doStep at t = {t}: {e:?}"))?;
         }
         t += step;
         if (t - stop).abs() < eps {

@@ -42,25 +42,32 @@ pub fn period(mu: f64, a: f64) -> f64 {
 
 /// Solves Kepler's equation M = E − e sin E for the eccentric anomaly E, for 0 <= e < 1.
 ///
-/// Newton's method from Danby's starter E0 = M + 0.85 e sign(sin M), safeguarded by bisection
-/// on [M − e, M + e] (where the root always lies), so it converges for every e < 1.
+/// Newton's method from the starter E0 = M + e sin M / (1 − e cos M) (exact to O(e³)),
+/// safeguarded by bisection on [M − e, M + e] (where the root always lies), so it converges for
+/// every e < 1; it stops when the Newton correction is at rounding level.
 pub fn eccentric_anomaly(mean_anomaly: f64, e: f64) -> f64 {
     let m = mean_anomaly.rem_euclid(TAU);
     if e == 0.0 {
         return m;
     }
-    let (mut lo, mut hi) = (m - e, m + e);
-    let mut ecc = m + 0.85 * e * m.sin().signum();
+    let (lo0, hi0) = (m - e, m + e);
+    let (mut lo, mut hi) = (lo0, hi0);
+    let (sm, cm) = m.sin_cos();
+    let mut ecc = (m + e * sm / (1.0 - e * cm)).clamp(lo0, hi0);
     for _ in 0..60 {
-        let f = ecc - e * ecc.sin() - m;
+        let (s, c) = ecc.sin_cos();
+        let f = ecc - e * s - m;
+        if f == 0.0 {
+            return ecc;
+        }
         if f > 0.0 {
             hi = ecc;
         } else {
             lo = ecc;
         }
-        let step = f / (1.0 - e * ecc.cos());
+        let step = f / (1.0 - e * c);
         let mut next = ecc - step;
-        if !(next > lo && next < hi) {
+        if !(lo..=hi).contains(&next) {
             next = 0.5 * (lo + hi);
         }
         if (next - ecc).abs() <= 4.0 * f64::EPSILON * (1.0 + next.abs()) {

@@ -76,3 +76,54 @@ impl DipoleParams {
         Vector3::new(0.0, 0.0, self.omega_e)
     }
 }
+
+/// A dipole prepared for repeated evaluation: the Earth-fixed axis is computed once, so the
+/// axis at time t costs one rotation by the Greenwich angle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dipole {
+    /// The parameters.
+    pub params: DipoleParams,
+    axis_ef: Vector3<f64>,
+}
+
+impl From<DipoleParams> for Dipole {
+    fn from(params: DipoleParams) -> Self {
+        let (st, ct) = params.coelevation.sin_cos();
+        let (sl, cl) = params.east_longitude.sin_cos();
+        Self { params, axis_ef: Vector3::new(st * cl, st * sl, ct) }
+    }
+}
+
+impl Dipole {
+    /// Dipole axis m̂ in ECI at time t (as [`DipoleParams::axis_eci`]).
+    pub fn axis_eci(&self, t: f64) -> Vector3<f64> {
+        let (s, c) = (self.params.greenwich0 + self.params.omega_e * t).sin_cos();
+        let m = &self.axis_ef;
+        Vector3::new(c * m.x - s * m.y, s * m.x + c * m.y, m.z)
+    }
+
+    /// Field vector b_G [T] at ECI position r and time t.
+    pub fn field(&self, t: f64, r: &Vector3<f64>) -> Vector3<f64> {
+        self.params.field_with_axis(&self.axis_eci(t), r)
+    }
+
+    /// Earth angular velocity vector [rad/s].
+    pub fn omega_vec(&self) -> Vector3<f64> {
+        self.params.omega_vec()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prepared_dipole_matches_parameters() {
+        let p = DipoleParams { greenwich0: 0.3, ..Default::default() };
+        let d = Dipole::from(p);
+        let r = Vector3::new(5.0e6, -4.0e6, 2.0e6);
+        for t in [0.0, 1234.5, 86_000.0] {
+            assert!((d.field(t, &r) - p.field(t, &r)).norm() < 1e-12 * p.field(t, &r).norm());
+        }
+    }
+}

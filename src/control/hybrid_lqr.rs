@@ -144,10 +144,9 @@ impl HybridLqr {
         }
     }
 
-    /// Tracking error e_H = [ρ_H − ρ_ref; ρ̇_H − ρ̇_ref] (eq. 17).
-    pub fn error(&self, t: f64, m: &Measurement) -> Vector6<f64> {
-        let (rr, rv) = self.reference_state(t, &m.r_c, &m.v_c);
-        let (p, v) = (m.rho - rr, m.rho_dot - rv);
+    /// Tracking error e_H = [ρ_H − ρ_ref; ρ̇_H − ρ̇_ref] (eq. 17) for the reference (ρ_ref, ρ̇_ref).
+    pub fn error(m: &Measurement, reference: &(Vector3<f64>, Vector3<f64>)) -> Vector6<f64> {
+        let (p, v) = (m.rho - reference.0, m.rho_dot - reference.1);
         Vector6::new(p.x, p.y, p.z, v.x, v.y, v.z)
     }
 

@@ -4,8 +4,8 @@
 use crate::astro::hill_frame::HillFrame;
 use crate::astro::kepler::{self, Elements};
 use crate::astro::lorentz;
-use crate::astro::magnetic_field::DipoleParams;
-use nalgebra::{Matrix6, Vector3, Vector6};
+use crate::astro::magnetic_field::{Dipole, DipoleParams};
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 /// The chief's nominal (Keplerian) orbit: elements at t = 0 with mean anomaly M0.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,16 +61,55 @@ impl KeplerOrbit {
     }
 }
 
+/// A [`KeplerOrbit`] prepared for fast repeated evaluation: the perifocal rotation and the
+/// constants are computed once; the state follows from the eccentric anomaly directly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeplerPropagator {
+    orbit: KeplerOrbit,
+    c_gp: Matrix3<f64>,
+    n: f64,
+    b: f64,
+}
+
+impl KeplerPropagator {
+    /// Prepares the orbit.
+    pub fn new(orbit: KeplerOrbit) -> Self {
+        Self {
+            orbit,
+            c_gp: kepler::perifocal_to_eci(orbit.raan, orbit.i, orbit.argp),
+            n: orbit.mean_motion(),
+            b: orbit.a * (1.0 - orbit.e * orbit.e).sqrt(),
+        }
+    }
+
+    /// ECI position and velocity at time t: r_P = (a(cos E − e), b sin E),
+    /// v_P = n a / (1 − e cos E) (−sin E, (b/a) cos E).
+    pub fn state(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let o = &self.orbit;
+        let (s, c) = kepler::eccentric_anomaly(o.m0 + self.n * t, o.e).sin_cos();
+        let k = self.n * o.a / (1.0 - o.e * c);
+        let r = self.c_gp * Vector3::new(o.a * (c - o.e), self.b * s, 0.0);
+        let v = self.c_gp * Vector3::new(-k * s, k * self.b / o.a * c, 0.0);
+        (r, v)
+    }
+}
+
 /// The linearized continuous-time model (eq. 10a) of one controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CartesianModel {
     /// Orbit along which B_ct is evaluated.
     pub orbit: KeplerOrbit,
     /// Field model (taken at the chief, eq. 10a).
-    pub field: DipoleParams,
+    pub field: Dipole,
+    propagator: KeplerPropagator,
 }
 
 impl CartesianModel {
+    /// The model along `orbit` with the field `field`.
+    pub fn new(orbit: KeplerOrbit, field: DipoleParams) -> Self {
+        Self { orbit, field: field.into(), propagator: KeplerPropagator::new(orbit) }
+    }
+
     /// HCW state matrix A_ct = [0 1; M N] (eq. 10a, 11), n the chief's mean motion.
     pub fn a_ct(&self) -> Matrix6<f64> {
         let n = self.orbit.mean_motion();
@@ -88,7 +127,7 @@ impl CartesianModel {
     /// Lorentz input vector B_ct(t) = [0; −C_HG b^× (v_c − ω_E^× r_c)] (eq. 10a), i.e. the Hill-frame
     /// acceleration per unit specific charge, with the field at the chief's Keplerian position.
     pub fn b_ct(&self, t: f64) -> Vector6<f64> {
-        let (r, v) = self.orbit.state(t);
+        let (r, v) = self.propagator.state(t);
         let b = self.field.field(t, &r);
         let v_rel = lorentz::relative_velocity(&self.field.omega_vec(), &r, &v);
         let f_h = HillFrame::new(&r, &v, &Vector3::zeros()).c_hg * lorentz::acceleration(1.0, &v_rel, &b);
@@ -103,4 +142,20 @@ pub fn b_ds() -> nalgebra::Matrix6x3<f64> {
         b[(k + 3, k)] = 1.0;
     }
     b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn propagator_matches_elements_to_state() {
+        let o = KeplerOrbit { mu: 3.986e14, a: 7.092e6, e: 0.1, i: 0.7, raan: 0.4, argp: 2.0, m0: 0.3 };
+        let p = KeplerPropagator::new(o);
+        for k in 0..50 {
+            let t = 137.0 * k as f64;
+            let ((r1, v1), (r2, v2)) = (o.state(t), p.state(t));
+            assert!((r1 - r2).norm() < 1e-6 && (v1 - v2).norm() < 1e-9, "t={t}");
+        }
+    }
 }

@@ -48,7 +48,12 @@ pub struct ContinuousProblem<'a> {
 impl ContinuousProblem<'_> {
     /// Right-hand side of eq. 19a.
     pub fn p_dot(&self, t: f64, p: &Matrix6<f64>) -> Matrix6<f64> {
-        let pb = p * (self.b)(t);
+        self.p_dot_with(&(self.b)(t), p)
+    }
+
+    /// Right-hand side of eq. 19a for a given B_ct.
+    pub fn p_dot_with(&self, b: &Vector6<f64>, p: &Matrix6<f64>) -> Matrix6<f64> {
+        let pb = p * b;
         -(p * self.a + self.a.transpose() * p - pb * pb.transpose() / self.r + self.q)
     }
 }
@@ -138,10 +143,12 @@ impl HybridRiccati {
             for k in (0..n).rev() {
                 for j in 0..m {
                     let t = ta + (k + 1) as f64 * hs + j as f64 * d;
-                    let k1 = cont.p_dot(t, &p);
-                    let k2 = cont.p_dot(t + 0.5 * d, &(p + k1 * (0.5 * d)));
-                    let k3 = cont.p_dot(t + 0.5 * d, &(p + k2 * (0.5 * d)));
-                    let k4 = cont.p_dot(t + d, &(p + k3 * d));
+                    // B_ct at the three distinct stage times, each evaluated once.
+                    let (b0, bm, b1) = ((cont.b)(t), (cont.b)(t + 0.5 * d), (cont.b)(t + d));
+                    let k1 = cont.p_dot_with(&b0, &p);
+                    let k2 = cont.p_dot_with(&bm, &(p + k1 * (0.5 * d)));
+                    let k3 = cont.p_dot_with(&bm, &(p + k2 * (0.5 * d)));
+                    let k4 = cont.p_dot_with(&b1, &(p + k3 * d));
                     p += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (d / 6.0);
                     p = (p + p.transpose()) * 0.5;
                 }

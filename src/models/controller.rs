@@ -174,7 +174,7 @@ impl ControllerParams {
             let reading = if self.eq16_reading == 0 { Eq16Reading::Osculating } else { Eq16Reading::Nominal };
             (nominal, Reference::Elliptic { r_pco: self.r_pco, reading })
         };
-        let model = CartesianModel { orbit, field: self.field };
+        let model = CartesianModel::new(orbit, self.field);
         let t_f = self.horizon_orbits * self.period();
         let mut weights = Weights {
             s: Weights::block(self.s[0], self.s[1]),
@@ -361,14 +361,14 @@ impl Model for ControllerModel {
     fn update_outputs(&mut self) {
         let Some(l) = &self.lqr else { return };
         let t = self.t;
-        let e_minus = l.error(t, &self.m);
+        let (rho_ref, rho_dot_ref) = l.reference_state(t, &self.m.r_c, &self.m.v_c);
+        let e_minus = HybridLqr::error(&self.m, &(rho_ref, rho_dot_ref));
         let pending = self.fired < l.impulses.len() && t >= l.impulses[self.fired] - 1e-6;
         let dv = if pending { l.impulse(l.impulses[self.fired], &e_minus) } else { Vector3::zeros() };
         let mut e_plus = e_minus;
         for k in 0..3 {
             e_plus[3 + k] += dv[k];
         }
-        let (rho_ref, rho_dot_ref) = l.reference_state(t, &self.m.r_c, &self.m.v_c);
         let next = l.impulses.get(self.fired + pending as usize).copied().unwrap_or(l.t_f);
         self.cmd = Command {
             e_minus,

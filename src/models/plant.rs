@@ -2,6 +2,7 @@
 
 use crate::astro::constants::GravityParams;
 use crate::astro::kepler::{self, Elements};
+use crate::astro::lorentz;
 use crate::astro::magnetic_field::DipoleParams;
 use crate::control::reference;
 use crate::fmi::bytes::{ByteReader, ByteWriter};
@@ -153,7 +154,7 @@ impl PlantParams {
 
     /// The force model these parameters describe.
     pub fn forces(&self) -> Forces {
-        Forces { gravity: self.gravity, field: self.field, j2: self.j2, lorentz: self.lorentz }
+        Forces { gravity: self.gravity, field: self.field.into(), j2: self.j2, lorentz: self.lorentz }
     }
 
     /// The integrator these parameters describe.
@@ -180,7 +181,6 @@ struct Outputs {
     v_c: Vector3<f64>,
     r_d: Vector3<f64>,
     v_d: Vector3<f64>,
-    osc: [f64; 6],
     b: Vector3<f64>,
     f_l: Vector3<f64>,
 }
@@ -194,6 +194,15 @@ pub struct PlantModel {
     /// The plant, once initialized.
     pub plant: Option<Plant>,
     out: Outputs,
+}
+
+impl PlantModel {
+    /// Chief osculating [a, e, i, Ω, ω, θ], computed on demand (few masters read them).
+    fn osculating(&self) -> [f64; 6] {
+        let Some(p) = &self.plant else { return [0.0; 6] };
+        let el = kepler::state_to_elements(p.forces.gravity.mu, &self.out.r_c, &self.out.v_c);
+        [el.a, el.e, el.i, el.raan, el.argp, el.nu]
+    }
 }
 
 fn table() -> Vec<Variable<PlantModel>> {
@@ -231,12 +240,12 @@ fn table() -> Vec<Variable<PlantModel>> {
         .real_vec3("v_c", "m/s", "Chief velocity, ECI", Output, false, |m, k| m.out.v_c[k], None)
         .real_vec3("r_d", "m", "Deputy position, ECI", Output, false, |m, k| m.out.r_d[k], None)
         .real_vec3("v_d", "m/s", "Deputy velocity, ECI", Output, false, |m, k| m.out.v_d[k], None)
-        .real("chief_osc_a", "m", "Chief osculating semimajor axis", Output, |m, _| m.out.osc[0], None)
-        .real("chief_osc_e", "1", "Chief osculating eccentricity", Output, |m, _| m.out.osc[1], None)
-        .real("chief_osc_i", "rad", "Chief osculating inclination", Output, |m, _| m.out.osc[2], None)
-        .real("chief_osc_raan", "rad", "Chief osculating right ascension of the ascending node (0 for an equatorial orbit)", Output, |m, _| m.out.osc[3], None)
-        .real("chief_osc_argp", "rad", "Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)", Output, |m, _| m.out.osc[4], None)
-        .real("chief_true_anomaly", "rad", "Chief osculating true anomaly", Output, |m, _| m.out.osc[5], None)
+        .real("chief_osc_a", "m", "Chief osculating semimajor axis", Output, |m, _| m.osculating()[0], None)
+        .real("chief_osc_e", "1", "Chief osculating eccentricity", Output, |m, _| m.osculating()[1], None)
+        .real("chief_osc_i", "rad", "Chief osculating inclination", Output, |m, _| m.osculating()[2], None)
+        .real("chief_osc_raan", "rad", "Chief osculating right ascension of the ascending node (0 for an equatorial orbit)", Output, |m, _| m.osculating()[3], None)
+        .real("chief_osc_argp", "rad", "Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)", Output, |m, _| m.osculating()[4], None)
+        .real("chief_true_anomaly", "rad", "Chief osculating true anomaly", Output, |m, _| m.osculating()[5], None)
         .real_vec3("B", "T", "Geomagnetic field at the deputy, ECI", Output, false, |m, k| m.out.b[k], None)
         .real_vec3("f_L", "m/s2", "Lorentz acceleration on the deputy for the current q_m, ECI", Output, false, |m, k| m.out.f_l[k], None)
         .feedthrough(3, Feedthrough::Inputs(&["q_m"]))
@@ -284,18 +293,11 @@ impl Model for PlantModel {
         let (rho, rho_dot) = p.hill_state();
         let (r_c, v_c) = p.chief();
         let (r_d, v_d) = p.deputy();
-        let el = kepler::state_to_elements(p.forces.gravity.mu, &r_c, &v_c);
-        self.out = Outputs {
-            rho,
-            rho_dot,
-            r_c,
-            v_c,
-            r_d,
-            v_d,
-            osc: [el.a, el.e, el.i, el.raan, el.argp, el.nu],
-            b: p.field_at_deputy(),
-            f_l: p.lorentz_acceleration(self.u.q_m),
-        };
+        let b = p.field_at_deputy();
+        let v_rel = lorentz::relative_velocity(&p.forces.field.omega_vec(), &r_d, &v_d);
+        let f_l =
+            if p.forces.lorentz { lorentz::acceleration(self.u.q_m, &v_rel, &b) } else { Vector3::zeros() };
+        self.out = Outputs { rho, rho_dot, r_c, v_c, r_d, v_d, b, f_l };
     }
 
     fn save_internal(&self, w: &mut ByteWriter) {

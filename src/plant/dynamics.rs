@@ -5,7 +5,7 @@
 //! the relative state at full precision (no cancellation of two 7000 km positions).
 
 use crate::astro::constants::GravityParams;
-use crate::astro::magnetic_field::DipoleParams;
+use crate::astro::magnetic_field::{Dipole, DipoleParams};
 use crate::astro::{gravity, lorentz};
 use nalgebra::{SVector, Vector3};
 
@@ -18,7 +18,7 @@ pub struct Forces {
     /// Gravity constants (μ, R_e, J2).
     pub gravity: GravityParams,
     /// Geomagnetic field model.
-    pub field: DipoleParams,
+    pub field: Dipole,
     /// Include the J2 perturbation on both spacecraft.
     pub j2: bool,
     /// Include the Lorentz force on the deputy.
@@ -27,7 +27,12 @@ pub struct Forces {
 
 impl Default for Forces {
     fn default() -> Self {
-        Self { gravity: GravityParams::default(), field: DipoleParams::default(), j2: true, lorentz: true }
+        Self {
+            gravity: GravityParams::default(),
+            field: DipoleParams::default().into(),
+            j2: true,
+            lorentz: true,
+        }
     }
 }
 

@@ -1,0 +1,77 @@
+//! Closed-loop speed figures (a benchmark, not a test): the paper 2 Sec. 4.2 case (4-impulse
+//! hybrid, elliptic reference, 10 orbits) through the models' `Slave` interface without the C
+//! ABI, and the Riccati pass alone (time and memory). The same case through the FMUs is timed by
+//! the main job (`scripts/main.sh` prints its wall time). `cargo bench --bench closed_loop`.
+
+use lorentz_formation::fmi::model::{BaseType, Model};
+use lorentz_formation::fmi::slave::{ModelSlave, SetScope, Slave};
+use lorentz_formation::models::controller::{ControllerModel, ControllerParams};
+use lorentz_formation::models::plant::PlantModel;
+use std::time::Instant;
+
+fn vr<M: Model>(name: &str) -> u32 {
+    M::variables().iter().position(|v| v.name == name).unwrap_or_else(|| panic!("{name}")) as u32
+}
+
+fn main() {
+    let p = ControllerParams::default();
+    let t0 = Instant::now();
+    let lqr = p.design();
+    println!(
+        "Riccati pass, 10 orbits, RK4 {} s, stored every {} steps: {:.3} s, {} nodes, {:.2} MB",
+        p.riccati_step,
+        p.riccati_store_every,
+        t0.elapsed().as_secs_f64(),
+        lqr.riccati.nodes(),
+        lqr.riccati.memory_bytes() as f64 / 1e6
+    );
+    for h in [0.1, 1.0] {
+        let mut plant = ModelSlave::<PlantModel>::new();
+        let mut ctrl = ModelSlave::<ControllerModel>::new();
+        let names = |b: &[&str]| -> Vec<String> {
+            b.iter().flat_map(|b| ["x", "y", "z"].map(|a| format!("{b}_{a}"))).collect()
+        };
+        let meas = names(&["rho", "rhodot", "r_c", "v_c"]);
+        let p_out: Vec<u32> = meas.iter().map(|n| vr::<PlantModel>(n)).collect();
+        let c_in: Vec<u32> = meas.iter().map(|n| vr::<ControllerModel>(n)).collect();
+        let dv = names(&["dv"]);
+        let (c_q, c_dv, c_n) = (
+            vr::<ControllerModel>("q_m"),
+            dv.iter().map(|n| vr::<ControllerModel>(n)).collect::<Vec<_>>(),
+            vr::<ControllerModel>("impulse_count"),
+        );
+        let (p_q, p_dv, p_n) = (
+            vr::<PlantModel>("q_m"),
+            dv.iter().map(|n| vr::<PlantModel>(n)).collect::<Vec<_>>(),
+            vr::<PlantModel>("impulse_count"),
+        );
+        let started = Instant::now();
+        plant.initialize(0.0).unwrap();
+        ctrl.initialize(0.0).unwrap();
+        plant.start();
+        ctrl.start();
+        let design = started.elapsed().as_secs_f64();
+        let stop = 10.0 * p.period();
+        let n = (stop / h).round() as usize;
+        let mut t = 0.0;
+        for _ in 0..n {
+            for (a, b) in p_out.iter().zip(&c_in) {
+                let v = plant.get_real(*a).unwrap();
+                ctrl.set_real(*b, v, SetScope::InputsOnly).unwrap();
+            }
+            plant.set_real(p_q, ctrl.get_real(c_q).unwrap(), SetScope::InputsOnly).unwrap();
+            for (a, b) in c_dv.iter().zip(&p_dv) {
+                plant.set_real(*b, ctrl.get_real(*a).unwrap(), SetScope::InputsOnly).unwrap();
+            }
+            let count = ctrl.get_int(c_n, BaseType::Integer).unwrap();
+            plant.set_int(p_n, count, BaseType::Integer, SetScope::InputsOnly).unwrap();
+            plant.do_step(t, h).unwrap();
+            ctrl.do_step(t, h).unwrap();
+            t += h;
+        }
+        let total = started.elapsed().as_secs_f64();
+        println!(
+            "closed loop without the C ABI, comm step {h} s, {n} steps: {total:.3} s (of which design {design:.3} s)"
+        );
+    }
+}

@@ -1,0 +1,530 @@
+#!/usr/bin/env python3
+"""Formation co-simulation with fmpy as the FMI 2.0 importer: the same exchange as the Rust master
+(`examples/cosim/mod.rs`, function `run`), call for call, so both produce the same trajectory.
+
+    python examples/fmpy_master.py --scenario scenarios/paper2_sec42_hybrid4_elliptic.toml \
+        --fmu-dir target/fmu/fmi2 --out results/fmpy --comm-step 1.0 --orbits 0.6
+
+The exchange (closed loop; the controller has direct feedthrough):
+
+* initialization: both FMUs are instantiated, set up (start 0, stop = orbits x chief period),
+  given their scenario parameters and put in initialization mode; the plant's measured outputs
+  are passed to the controller, the controller's reference (rho_ref, rhodot_ref) plus the
+  scenario's deputy_offset becomes the plant's deputy_rho0_* / deputy_rhodot0_*; then the plant
+  and the controller leave initialization mode, in that order;
+* at every communication point t: plant outputs -> controller inputs, controller outputs ->
+  plant inputs (q_m, dv, impulse_count); the step is min(h, stop - t), cut at the controller's
+  next_impulse_time when that falls strictly inside it, so every impulse lands on a
+  communication point; the plant steps, then the controller.
+
+Writes OUT/trajectory.csv (same columns and number format as the Rust master), OUT/metrics.json
+and OUT/parameters.json (the resolved plant parameters, as `make_ssp.py` reads them). `run()` is
+importable: it returns a `RunResult` with numpy arrays.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import json
+import math
+import sys
+import time
+import tomllib
+from ctypes import byref
+from decimal import Decimal
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+
+PLANT_FMU = "FormationPlant.fmu"
+CONTROLLER_FMU = "HybridLqrController.fmu"
+CSV_HEADER = "t,rho_x,rho_y,rho_z,rhodot_x,rhodot_y,rhodot_z,e_x,e_y,e_z,e_vx,e_vy,e_vz,q_m,f_ct"
+SCENARIO_KEYS = {"name", "description", "orbits", "comm_step", "open_loop_q_m", "plant",
+                 "controller", "deputy_offset", "paper"}
+AXES = ("x", "y", "z")
+
+
+def names(*bases: str) -> list[str]:
+    """`names("rho", "v_c")` -> rho_x, rho_y, rho_z, v_c_x, v_c_y, v_c_z."""
+    return [f"{b}_{a}" for b in bases for a in AXES]
+
+
+# ---------------------------------------------------------------------------------------------
+# Scenarios (the format of src/scenario.rs)
+# ---------------------------------------------------------------------------------------------
+
+def _check_value(where: str, v):
+    if isinstance(v, (bool, int, float)):
+        return v
+    raise ValueError(f"{where}: value {v!r} is neither a boolean, an integer nor a real")
+
+
+@dataclass
+class Scenario:
+    name: str
+    description: str
+    orbits: float
+    comm_step: float
+    open_loop_q_m: float = 0.0
+    plant: dict = field(default_factory=dict)
+    controller: dict | None = None
+    deputy_offset: list = field(default_factory=lambda: [0.0] * 6)
+    paper: dict = field(default_factory=dict)
+
+    @classmethod
+    def parse(cls, text: str, where: str = "scenario") -> "Scenario":
+        d = tomllib.loads(text)
+        unknown = set(d) - SCENARIO_KEYS
+        if unknown:
+            raise ValueError(f"{where}: unknown field(s) {sorted(unknown)}")
+        for key in ("name", "description", "orbits", "comm_step"):
+            if key not in d:
+                raise ValueError(f"{where}: missing field `{key}`")
+        sc = cls(
+            name=str(d["name"]),
+            description=str(d["description"]),
+            orbits=float(d["orbits"]),
+            comm_step=float(d["comm_step"]),
+            open_loop_q_m=float(d.get("open_loop_q_m", 0.0)),
+            plant={k: _check_value(f"{where}: plant.{k}", v) for k, v in d.get("plant", {}).items()},
+            controller=None if "controller" not in d else
+            {k: _check_value(f"{where}: controller.{k}", v) for k, v in d["controller"].items()},
+            deputy_offset=[float(x) for x in d.get("deputy_offset", [0.0] * 6)],
+            paper={k: float(v) for k, v in d.get("paper", {}).items()},
+        )
+        if len(sc.deputy_offset) != 6:
+            raise ValueError(f"{where}: deputy_offset needs 6 values")
+        if not (sc.orbits > 0.0 and math.isfinite(sc.orbits)):
+            raise ValueError(f"{where}: orbits = {sc.orbits} must be positive")
+        if not (sc.comm_step > 0.0 and math.isfinite(sc.comm_step)):
+            raise ValueError(f"{where}: comm_step = {sc.comm_step} must be positive")
+        return sc
+
+    @classmethod
+    def load(cls, path) -> "Scenario":
+        path = Path(path)
+        return cls.parse(path.read_text(), str(path))
+
+    def apply_override(self, text: str):
+        """`plant.NAME=VALUE` or `controller.NAME=VALUE`, VALUE as in the scenario file."""
+        key, sep, value = text.partition("=")
+        if not sep:
+            raise ValueError(f"override {text}: expected FMU.NAME=VALUE")
+        try:
+            v = _check_value(f"override {text}", tomllib.loads(f"v = {value}")["v"])
+        except tomllib.TOMLDecodeError as e:
+            raise ValueError(f"override {text}: {e}") from None
+        fmu, sep, name = key.partition(".")
+        if sep and fmu == "plant":
+            self.plant[name] = v
+        elif sep and fmu == "controller":
+            if self.controller is None:
+                raise ValueError("override of a controller parameter in an open-loop scenario")
+            self.controller[name] = v
+        else:
+            raise ValueError(f"override {text}: the name must start with plant. or controller.")
+
+    def chief_period(self, plant_defaults: dict) -> float:
+        """Keplerian period of the plant's chief_a (T = 2 pi / sqrt(mu / a^3), as in Rust)."""
+        a = float(self.plant.get("chief_a", plant_defaults["chief_a"]))
+        mu = float(self.plant.get("mu", plant_defaults["mu"]))
+        return math.tau / math.sqrt(mu / (a * a * a))
+
+
+# ---------------------------------------------------------------------------------------------
+# FMUs
+# ---------------------------------------------------------------------------------------------
+
+def _log_message(env, instance, status, category, message):
+    if status >= 1:  # warning and worse, as the Rust master's logger
+        label = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"][min(status, 5)]
+        print(f"[{label} {instance.decode(errors='replace')}] {message.decode(errors='replace')}",
+              file=sys.stderr)
+
+
+def _callbacks():
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(_log_message)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    try:  # formats the FMU's printf-style messages natively (as fmpy's default callbacks do)
+        from fmpy.logging import addLoggerProxy
+        addLoggerProxy(byref(cb))
+    except Exception:  # pragma: no cover - the proxy library is optional
+        pass
+    return cb
+
+
+class Slave:
+    """One FMU instance (fmpy FMU2Slave) with its variables by name."""
+
+    def __init__(self, path: Path, instance_name: str):
+        self.path = Path(path)
+        self.md = read_model_description(str(self.path), validate=False)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.unzipdir = extract(str(self.path))
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName=instance_name)
+        self._callbacks = _callbacks()  # kept alive as long as the instance
+        self.fmu.instantiate(visible=False, callbacks=self._callbacks, loggingOn=True)
+        self.live = True
+
+    def vr(self, name: str) -> int:
+        try:
+            return self.vars[name].valueReference
+        except KeyError:
+            raise KeyError(f"{self.path.name}: no variable {name}") from None
+
+    def vrs(self, names_: list[str]) -> list[int]:
+        return [self.vr(n) for n in names_]
+
+    def set(self, name: str, value):
+        """Sets one variable from a scenario value, checking the type as the Rust master does."""
+        var = self.vars.get(name)
+        if var is None:
+            raise KeyError(f"{self.path.name}: no variable {name}")
+        vr = [var.valueReference]
+        if var.type == "Real":
+            self.fmu.setReal(vr, [float(value)])
+        elif var.type == "Integer" and isinstance(value, int) and not isinstance(value, bool):
+            self.fmu.setInteger(vr, [value])
+        elif var.type == "Boolean" and isinstance(value, bool):
+            self.fmu.setBoolean(vr, [value])
+        else:
+            raise TypeError(f"{name}: value {value!r} does not match the variable's type {var.type}")
+
+    def init(self, stop: float, params: dict):
+        self.fmu.setupExperiment(tolerance=None, startTime=0.0, stopTime=stop)
+        for k in sorted(params):  # the Rust master's BTreeMap order
+            self.set(k, params[k])
+        self.fmu.enterInitializationMode()
+
+    def defaults(self, *names_: str) -> dict:
+        return {n: float(self.vars[n].start) for n in names_}
+
+    def close(self, terminate: bool):
+        if not self.live:
+            return
+        self.live = False
+        try:
+            if terminate:
+                self.fmu.terminate()
+        finally:
+            self.fmu.freeInstance()
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+
+def model_defaults(fmu_path) -> dict:
+    """Start values of a FMU's variables by name (parsed: float / int / bool)."""
+    md = read_model_description(str(fmu_path), validate=False)
+    out = {}
+    for v in md.modelVariables:
+        if v.start is None:
+            continue
+        if v.type == "Real":
+            out[v.name] = float(v.start)
+        elif v.type == "Integer":
+            out[v.name] = int(v.start)
+        elif v.type == "Boolean":
+            out[v.name] = v.start in (True, "true", "1")
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# The master
+# ---------------------------------------------------------------------------------------------
+
+@dataclass
+class RunResult:
+    """One sample per communication point (the last at the horizon)."""
+    t: np.ndarray            # (N,) times [s]
+    hill: np.ndarray         # (N, 6) rho_H [m], rhodot_H [m/s] at each point
+    e: np.ndarray            # (N, 6) tracking error e_H before any impulse at the point
+    q_m: np.ndarray          # (N,) specific charge held over the step from the point [C/kg]
+    f_ct: np.ndarray         # (N,) |f_L| for that charge at the point [N/kg]
+    impulses: np.ndarray     # (K, 3) impulses commanded [m/s] (K >= 0)
+    cost: float              # the controller's J at the horizon
+    stop: float              # horizon [s]
+    steps: int               # communication steps taken
+    period: float            # chief period [s]
+    comm_step: float         # h [s]
+    plant_parameters: dict   # the plant parameters used, with the deputy's initial state as placed
+    controller_parameters: dict | None
+    scenario: Scenario
+    wall: float = 0.0        # wall time of the run [s]
+
+    @property
+    def rho(self) -> np.ndarray:
+        return self.hill[:, :3]
+
+    @property
+    def rhodot(self) -> np.ndarray:
+        return self.hill[:, 3:]
+
+    def metrics(self) -> dict | None:
+        """Paper 2's measures (as lorentz_formation::metrics::compute), closed loop only."""
+        if self.controller_parameters is None:
+            return None
+        return compute_metrics(self.t, self.e, self.q_m, self.f_ct, self.impulses, self.cost,
+                               self.period)
+
+
+def compute_metrics(t, e, q_m, f_ct, impulses, cost, period) -> dict:
+    """Error RMS by the trapezoid rule, charge and Lorentz RMS by the rectangle rule."""
+    t, e, q_m, f_ct = map(np.asarray, (t, e, q_m, f_ct))
+    impulses = np.asarray(impulses, dtype=float).reshape(-1, 3)
+    if len(t) < 2:
+        return {"cost": cost}
+    h = np.diff(t)
+    span = t[-1] - t[0]
+    p = np.sum(e[:, :3] ** 2, axis=1)
+    v = np.sum(e[:, 3:] ** 2, axis=1)
+    trap = lambda y: float(np.sum(0.5 * h * (y[:-1] + y[1:])))  # noqa: E731
+    sq = np.sum(impulses ** 2, axis=1)
+    return {
+        "cost": float(cost),
+        "rms_charge": math.sqrt(float(np.sum(h * q_m[:-1] ** 2)) / span),
+        "rms_lorentz": math.sqrt(float(np.sum(h * f_ct[:-1] ** 2)) / span),
+        "impulse_rms": math.sqrt(float(np.mean(sq))) if len(sq) else 0.0,
+        "rms_position": math.sqrt(trap(p) / span),
+        "rms_velocity": math.sqrt(trap(v) / span),
+        "max_position": [float(np.max(np.abs(e[:, k]))) for k in range(3)],
+        "dv_per_orbit": float(np.sum(np.sqrt(sq))) / (span / period) + 0.0,
+        "max_charge": float(np.max(np.abs(q_m))),
+        "impulses": int(len(sq)),
+        "horizon": float(span),
+    }
+
+
+def run(scenario_path, fmu_dir, comm_step=None, orbits=None, overrides=(), progress=None) -> RunResult:
+    """Runs a scenario file with the FMUs in `fmu_dir` (FormationPlant.fmu and, closed loop,
+    HybridLqrController.fmu). `comm_step`, `orbits` override the scenario's; `overrides` are
+    `plant.NAME=VALUE` / `controller.NAME=VALUE` strings; `progress(t, stop)` is called after each
+    step."""
+    sc = scenario_path if isinstance(scenario_path, Scenario) else Scenario.load(scenario_path)
+    for o in overrides:
+        sc.apply_override(o)
+    if orbits is not None:
+        if not (orbits > 0.0 and math.isfinite(orbits)):
+            raise ValueError(f"orbits = {orbits} must be positive")
+        sc.orbits = float(orbits)
+    h = float(sc.comm_step if comm_step is None else comm_step)
+    if not (h > 0.0 and math.isfinite(h)):
+        raise ValueError(f"comm_step = {h} must be positive")
+    fmu_dir = Path(fmu_dir)
+    started = time.perf_counter()
+
+    plant = Slave(fmu_dir / PLANT_FMU, "plant")
+    ctrl = None
+    try:
+        period = sc.chief_period(plant.defaults("chief_a", "mu"))
+        stop = sc.orbits * period
+        plant.init(stop, sc.plant)
+        P = plant.fmu
+        plant_out = plant.vrs(names("rho", "rhodot", "r_c", "v_c"))
+        f_l = plant.vrs(names("f_L"))
+        plant_in = plant.vrs(["q_m"] + names("dv"))
+        plant_count = [plant.vr("impulse_count")]
+
+        if sc.controller is not None:
+            ctrl = Slave(fmu_dir / CONTROLLER_FMU, "controller")
+            ctrl.init(stop, sc.controller)
+            C = ctrl.fmu
+            ctrl_in = ctrl.vrs(names("rho", "rhodot", "r_c", "v_c"))
+            ctrl_out = ctrl.vrs(["q_m", "next_impulse_time", "J"] + names("dv", "e_pos", "e_vel"))
+            ctrl_count = [ctrl.vr("impulse_count")]
+            ref_vr = ctrl.vrs(names("rho_ref", "rhodot_ref"))
+
+        # Place the deputy on the controller's reference plus the scenario's offset (Sec. 4.1).
+        plant_parameters = dict(sc.plant)
+        if ctrl is not None:
+            meas = P.getReal(plant_out)
+            C.setReal(ctrl_in, meas)
+            r = C.getReal(ref_vr)
+            for k, axis in enumerate(AXES):
+                for name, v in ((f"deputy_rho0_{axis}", r[k] + sc.deputy_offset[k]),
+                                (f"deputy_rhodot0_{axis}", r[3 + k] + sc.deputy_offset[3 + k])):
+                    plant.set(name, v)
+                    plant_parameters[name] = v
+        else:
+            P.setReal([plant.vr("q_m")], [sc.open_loop_q_m])
+            plant_parameters["q_m"] = sc.open_loop_q_m
+        P.exitInitializationMode()
+        if ctrl is not None:
+            C.exitInitializationMode()
+
+        # Bound methods as locals: the loop is pure Python.
+        p_get, p_set, p_seti, p_step = P.getReal, P.setReal, P.setInteger, P.doStep
+        ts, hill, errs, qs, fs, impulses = [], [], [], [], [], []
+        zero_e = [0.0] * 6
+        last_count = 0
+        t = 0.0
+        steps = 0
+        cost = 0.0
+        eps = 1e-9 * max(stop, 1.0)
+        inf = math.inf
+        if ctrl is not None:
+            c_get, c_set, c_geti, c_step = C.getReal, C.setReal, C.getInteger, C.doStep
+        while True:
+            meas = p_get(plant_out)
+            next_event = inf
+            if ctrl is not None:
+                c_set(ctrl_in, meas)
+                out = c_get(ctrl_out)
+                count = c_geti(ctrl_count)[0]
+                q = out[0]
+                next_event = out[1]
+                cost = out[2]
+                p_set(plant_in, out[0:1] + out[3:6])
+                p_seti(plant_count, [count])
+                # An impulse commanded at the last point (the horizon) is never applied.
+                if count != last_count and t < stop - eps:
+                    impulses.append(out[3:6])
+                    last_count = count
+                errs.append(out[6:12])
+            else:
+                q = sc.open_loop_q_m
+                errs.append(zero_e)
+            f = p_get(f_l)
+            ts.append(t)
+            qs.append(q)
+            fs.append(math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]))
+            hill.append(meas[:6])
+            if t >= stop - eps:
+                break
+            step = min(h, stop - t)
+            if next_event > t + eps and next_event < t + step - eps:
+                step = next_event - t
+            p_step(t, step, True)
+            if ctrl is not None:
+                c_step(t, step, True)
+            t += step
+            if abs(t - stop) < eps:
+                t = stop
+            steps += 1
+            if progress is not None:
+                progress(t, stop)
+        P.terminate()
+        if ctrl is not None:
+            C.terminate()
+    finally:
+        # Terminated above on success; after an error the instances are only freed.
+        plant.close(terminate=False)
+        if ctrl is not None:
+            ctrl.close(terminate=False)
+
+    return RunResult(
+        t=np.asarray(ts), hill=np.asarray(hill, dtype=float).reshape(-1, 6),
+        e=np.asarray(errs, dtype=float).reshape(-1, 6), q_m=np.asarray(qs), f_ct=np.asarray(fs),
+        impulses=np.asarray(impulses, dtype=float).reshape(-1, 3), cost=cost, stop=stop,
+        steps=steps, period=period, comm_step=h, plant_parameters=plant_parameters,
+        controller_parameters=None if sc.controller is None else dict(sc.controller),
+        scenario=sc, wall=time.perf_counter() - started)
+
+
+# ---------------------------------------------------------------------------------------------
+# Output
+# ---------------------------------------------------------------------------------------------
+
+def rust_e(v: float) -> str:
+    """Rust's `{:e}` for f64: the shortest digits that round-trip, e.g. 1e3, -4.930380657631324e-32,
+    0e0, -0e0, NaN, inf (the format of the Rust master's trajectory.csv)."""
+    if math.isnan(v):
+        return "NaN"
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    sign = "-" if math.copysign(1.0, v) < 0 else ""
+    if v == 0.0:
+        return f"{sign}0e0"
+    _, digits, exp = Decimal(repr(abs(v))).as_tuple()  # repr: the shortest round-trip digits
+    digits = list(digits)
+    while len(digits) > 1 and digits[-1] == 0:
+        digits.pop()
+        exp += 1
+    head, tail = str(digits[0]), "".join(map(str, digits[1:]))
+    return f"{sign}{head}{'.' + tail if tail else ''}e{len(digits) - 1 + exp}"
+
+
+def write_csv(path, r: RunResult):
+    with open(path, "w") as f:
+        f.write(CSV_HEADER + "\n")
+        for k in range(len(r.t)):
+            row = [f"{r.t[k]:.6f}"]
+            row += [rust_e(float(v)) for v in (*r.hill[k], *r.e[k], r.q_m[k], r.f_ct[k])]
+            f.write(",".join(row) + "\n")
+
+
+def write_outputs(out_dir, r: RunResult):
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_csv(out_dir / "trajectory.csv", r)
+    params = {"plant": r.plant_parameters, "controller": r.controller_parameters,
+              "comm_step": r.comm_step, "stop_time": r.stop}
+    (out_dir / "parameters.json").write_text(json.dumps(params, indent=2, sort_keys=True))
+    m = r.metrics()
+    if m is not None:
+        (out_dir / "metrics.json").write_text(json.dumps(m, indent=2))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Lorentz formation co-simulation through FMI 2.0 (fmpy master)")
+    ap.add_argument("--scenario", default="scenarios/paper2_sec42_hybrid4_elliptic.toml")
+    ap.add_argument("--fmu-dir", default="target/fmu/fmi2",
+                    help="folder holding FormationPlant.fmu and HybridLqrController.fmu")
+    ap.add_argument("--out", help="output folder (default results/<scenario name>_fmpy)")
+    ap.add_argument("--comm-step", type=float, help="override the scenario's communication step [s]")
+    ap.add_argument("--orbits", type=float, help="override the scenario's horizon [orbits]")
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="FMU.NAME=VALUE",
+                    help="override a parameter: plant.NAME=VALUE or controller.NAME=VALUE (repeatable)")
+    ap.add_argument("--quiet", action="store_true", help="no progress output")
+    args = ap.parse_args(argv)
+
+    sc = Scenario.load(args.scenario)
+    last = [-1]
+
+    def progress(t, stop):
+        pct = int(100 * t / stop)
+        if pct != last[0]:
+            last[0] = pct
+            print(f"\r{pct:3d} %", end="", file=sys.stderr, flush=True)
+
+    try:
+        r = run(sc, args.fmu_dir, args.comm_step, args.orbits, args.overrides,
+                None if args.quiet else progress)
+    except Exception as e:
+        print(f"\nfmpy_master: {e}", file=sys.stderr)
+        return 1
+    if not args.quiet:
+        print("\r", end="", file=sys.stderr)
+    out_dir = Path(args.out) if args.out else Path("results") / f"{sc.name}_fmpy"
+    write_outputs(out_dir, r)
+    print(f"scenario        {sc.name}: {sc.description}")
+    print(f"horizon         {r.stop:.1f} s ({sc.orbits} orbits), communication step {r.comm_step} s, "
+          f"{r.steps} steps")
+    print(f"wall time       {r.wall:.3f} s ({1e6 * r.wall / max(r.steps, 1):.1f} us per step)")
+    x = r.hill[-1]
+    print(f"final rho_H     [{x[0]:.3f}, {x[1]:.3f}, {x[2]:.3f}] m")
+    m = r.metrics()
+    if m is not None:
+        for key in ("cost", "rms_charge", "rms_lorentz", "impulse_rms", "rms_position",
+                    "rms_velocity", "dv_per_orbit", "max_charge"):
+            paper = sc.paper.get(key)
+            print(f"{key:<16}{m[key]:>12.3e} {'' if paper is None else f'{paper:>12.3e}'}")
+        print(f"impulses        {m['impulses']}")
+    print(f"results         {out_dir}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
