@@ -31,20 +31,13 @@ import math
 import sys
 import time
 import tomllib
-from ctypes import byref
 from decimal import Decimal
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from fmpy import calloc, extract, free, read_model_description
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
 
 PLANT_FMU = "FormationPlant.fmu"
 CONTROLLER_FMU = "HybridLqrController.fmu"
@@ -145,24 +138,11 @@ class Scenario:
 # FMUs
 # ---------------------------------------------------------------------------------------------
 
-def _log_message(env, instance, status, category, message):
-    if status >= 1:  # warning and worse, as the Rust master's logger
-        label = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"][min(status, 5)]
-        print(f"[{label} {instance.decode(errors='replace')}] {message.decode(errors='replace')}",
-              file=sys.stderr)
-
-
-def _callbacks():
-    cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(_log_message)
-    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    try:  # formats the FMU's printf-style messages natively (as fmpy's default callbacks do)
-        from fmpy.logging import addLoggerProxy
-        addLoggerProxy(byref(cb))
-    except Exception:  # pragma: no cover - the proxy library is optional
-        pass
-    return cb
+#: Log categories enabled: warnings and worse, as the Rust master's logger (fmpy's default
+#: callbacks print what the FMU sends). Its custom callbacks are not used on purpose: fmpy's native
+#: logger proxy keeps one global Python callback, so replacing it would leave any other fmpy user
+#: in the process (e.g. fmpy.ssp) calling a freed callback.
+LOG_CATEGORIES = ["logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal"]
 
 
 class Slave:
@@ -176,8 +156,11 @@ class Slave:
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
                              instanceName=instance_name)
-        self._callbacks = _callbacks()  # kept alive as long as the instance
-        self.fmu.instantiate(visible=False, callbacks=self._callbacks, loggingOn=True)
+        self.fmu.instantiate(visible=False, loggingOn=False)
+        known = {c.name for c in self.md.logCategories}
+        cats = [c for c in LOG_CATEGORIES if c in known]
+        if cats:
+            self.fmu.setDebugLogging(True, cats)
         self.live = True
 
     def vr(self, name: str) -> int:

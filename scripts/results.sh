@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Regenerates docs/RESULTS.md and docs/figures/ from the scenario files, through the FMUs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+cargo run --release -q -p fmu_build
+cargo build --release -q --example formation
+.venv/bin/python scripts/results.py
