@@ -48,8 +48,6 @@ fn main() {
         let started = Instant::now();
         plant.initialize(0.0).unwrap();
         ctrl.initialize(0.0).unwrap();
-        plant.start();
-        ctrl.start();
         let design = started.elapsed().as_secs_f64();
         let stop = 10.0 * p.period();
         let n = (stop / h).round() as usize;

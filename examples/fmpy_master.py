@@ -25,14 +25,15 @@ importable: it returns a `RunResult` with numpy arrays.
 from __future__ import annotations
 
 import argparse
-import shutil
+import copy
 import json
 import math
+import shutil
 import sys
 import time
 import tomllib
-from decimal import Decimal
 from dataclasses import dataclass, field
+from decimal import Decimal
 from pathlib import Path
 
 import numpy as np
@@ -208,22 +209,6 @@ class Slave:
             shutil.rmtree(self.unzipdir, ignore_errors=True)
 
 
-def model_defaults(fmu_path) -> dict:
-    """Start values of a FMU's variables by name (parsed: float / int / bool)."""
-    md = read_model_description(str(fmu_path), validate=False)
-    out = {}
-    for v in md.modelVariables:
-        if v.start is None:
-            continue
-        if v.type == "Real":
-            out[v.name] = float(v.start)
-        elif v.type == "Integer":
-            out[v.name] = int(v.start)
-        elif v.type == "Boolean":
-            out[v.name] = v.start in (True, "true", "1")
-    return out
-
-
 # ---------------------------------------------------------------------------------------------
 # The master
 # ---------------------------------------------------------------------------------------------
@@ -295,7 +280,7 @@ def run(scenario_path, fmu_dir, comm_step=None, orbits=None, overrides=(), progr
     HybridLqrController.fmu). `comm_step`, `orbits` override the scenario's; `overrides` are
     `plant.NAME=VALUE` / `controller.NAME=VALUE` strings; `progress(t, stop)` is called after each
     step."""
-    sc = scenario_path if isinstance(scenario_path, Scenario) else Scenario.load(scenario_path)
+    sc = copy.deepcopy(scenario_path) if isinstance(scenario_path, Scenario) else Scenario.load(scenario_path)
     for o in overrides:
         sc.apply_override(o)
     if orbits is not None:

@@ -1094,10 +1094,11 @@ fn impulse_is_applied_once_per_counter_change() {
     assert_eq!(i.int("impulses_applied"), 3);
 }
 
-/// The counter as set during initialization is the baseline: no impulse is pending at
-/// the first step (the model's own rule), whether or not outputs were read before it was set.
+/// The counter's baseline is 0: a count set during initialization (as a Jacobi engine passes
+/// the controller's first command) is applied once at the first step, whether or not outputs were
+/// read before it was set; a count left at 0 applies nothing.
 #[test]
-fn impulse_count_set_during_initialization_is_the_baseline() {
+fn impulse_count_set_during_initialization_fires_once_at_the_first_step() {
     let f = fmu();
     for read_first in [false, true] {
         let i = Instance::new(&f, "impulse-baseline");
@@ -1112,10 +1113,18 @@ fn impulse_count_set_during_initialization_is_the_baseline() {
         i.run(0.0, 3, 1.0);
         assert_eq!(
             i.int("impulses_applied"),
-            0,
-            "impulse_count set in initialization mode (read outputs first: {read_first}) fired an impulse"
+            1,
+            "impulse_count = 3 set in initialization mode (read outputs first: {read_first})"
         );
+        assert!((i.real("dv_total") - 0.1).abs() < 1e-15);
     }
+    let i = Instance::new(&f, "impulse-baseline-zero");
+    i.ok(i.setup(0.0, Some(1000.0)), "setup");
+    i.ok(i.enter(), "enter");
+    i.ok(i.set_reals(&[vr("dv_x"), vr("dv_y"), vr("dv_z")], &[0.0, 0.1, 0.0]), "set dv");
+    i.ok(i.exit(), "exit");
+    i.run(0.0, 3, 1.0);
+    assert_eq!(i.int("impulses_applied"), 0, "dv without a counter change fired an impulse");
 }
 
 /// Two instances stepped in two threads match the same run done alone.

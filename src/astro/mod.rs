@@ -6,3 +6,4 @@ pub mod hill_frame;
 pub mod kepler;
 pub mod lorentz;
 pub mod magnetic_field;
+pub mod mean_elements;

@@ -3,5 +3,6 @@
 
 pub mod hybrid_lqr;
 pub mod linear_model;
+pub mod mean_element_model;
 pub mod reference;
 pub mod riccati;

@@ -371,7 +371,6 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Fmi2Statu
     with_instance(c, "fmi2ExitInitializationMode", INIT, |inst| {
         let t0 = inst.start_time;
         inst.slave.initialize(t0)?;
-        inst.slave.start();
         inst.phase = Phase::StepComplete;
         inst.log(OK, "logEvents", &format!("initialized at t = {t0} s"));
         Ok(OK)

@@ -118,8 +118,6 @@ pub trait Model: Sized + Send + 'static {
     /// Validates the parameters and prepares the run starting at `start_time`. Errors name the
     /// offending variable.
     fn initialize(&mut self, start_time: f64) -> Result<(), String>;
-    /// Called once when initialization ends (after `initialize`): the inputs are final.
-    fn start(&mut self) {}
     /// Advances from t to t + h with the current inputs; the outputs of t are current when it is called.
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String>;
     /// Recomputes outputs after inputs or the state changed (called lazily before a get).

@@ -28,8 +28,6 @@ pub trait Slave: Send {
     fn set_int(&mut self, vr: u32, value: i64, ty: BaseType, scope: SetScope) -> Result<(), String>;
     /// Validates parameters and prepares the run (skipped when nothing changed since last time).
     fn initialize(&mut self, start_time: f64) -> Result<(), String>;
-    /// Initialization ends: inputs are final, stepping starts.
-    fn start(&mut self);
     /// Advances one communication step.
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String>;
     /// Back to the state right after instantiation.
@@ -154,11 +152,6 @@ impl<M: Model> Slave for ModelSlave<M> {
             self.outputs_stale = true;
         }
         Ok(())
-    }
-
-    fn start(&mut self) {
-        self.model.start();
-        self.outputs_stale = true;
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {

@@ -229,6 +229,8 @@ struct Command {
     dv: Vector3<f64>,
     pending: bool,
     next_impulse: f64,
+    /// The chief state input is a usable orbit (a master may pass zeros before the first step).
+    valid: bool,
 }
 
 /// The controller FMU model.
@@ -361,6 +363,13 @@ impl Model for ControllerModel {
     fn update_outputs(&mut self) {
         let Some(l) = &self.lqr else { return };
         let t = self.t;
+        let next = l.impulses.get(self.fired).copied().unwrap_or(l.t_f);
+        let h = self.m.r_c.cross(&self.m.v_c).norm();
+        if !(self.m.r_c.norm() > 1.0 && h > 0.0 && h.is_finite()) {
+            // No measurement yet: command nothing, keep any due impulse pending.
+            self.cmd = Command { next_impulse: next, ..Default::default() };
+            return;
+        }
         let (rho_ref, rho_dot_ref) = l.reference_state(t, &self.m.r_c, &self.m.v_c);
         let e_minus = HybridLqr::error(&self.m, &(rho_ref, rho_dot_ref));
         let pending = self.fired < l.impulses.len() && t >= l.impulses[self.fired] - 1e-6;
@@ -369,7 +378,7 @@ impl Model for ControllerModel {
         for k in 0..3 {
             e_plus[3 + k] += dv[k];
         }
-        let next = l.impulses.get(self.fired + pending as usize).copied().unwrap_or(l.t_f);
+        let next = if pending { l.impulses.get(self.fired + 1).copied().unwrap_or(l.t_f) } else { next };
         self.cmd = Command {
             e_minus,
             rho_ref,
@@ -378,6 +387,7 @@ impl Model for ControllerModel {
             dv,
             pending,
             next_impulse: next,
+            valid: true,
         };
     }
 
@@ -390,6 +400,10 @@ impl Model for ControllerModel {
         let l = self.lqr.as_ref().ok_or("controller not initialized")?;
         let c = self.cmd;
         let w = &l.weights;
+        if !c.valid {
+            self.t = t + h;
+            return Ok(());
+        }
         // Close the trapezoid of the previous step with this point's pre-impulse error.
         self.cost_continuous += 0.5 * self.pending_half_step * Self::quad(&w.q_ct, &c.e_minus);
         if c.pending {

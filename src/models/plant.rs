@@ -233,7 +233,7 @@ fn table() -> Vec<Variable<PlantModel>> {
         .real_param("abs_tol", "1", "DOP853 absolute tolerance (applies to m and m/s state components)", None, None, |m, _| m.p.abs_tol, |m, _, v| m.p.abs_tol = v)
         .real("q_m", "C/kg", "Deputy specific charge q/m, held constant over the communication step", Input, |m, _| m.u.q_m, Some(|m, _, v| m.u.q_m = v))
         .real_vec3("dv", "m/s", "Impulse delta-v in the chief's Hill frame, applied once at the start of the step in which impulse_count changes", Input, true, |m, k| m.u.dv_hill[k], Some(|m, k, v| m.u.dv_hill[k] = v))
-        .integer("impulse_count", "Impulse counter: when it differs from the value at the last applied impulse, dv is applied once at the start of the next step", Input, None, None, |m| m.u.impulse_count, Some(|m, v| m.u.impulse_count = v))
+        .integer("impulse_count", "Impulse counter: when it differs from its value at the last applied impulse (0 before the first), dv is applied once at the start of the next step", Input, None, None, |m| m.u.impulse_count, Some(|m, v| m.u.impulse_count = v))
         .real_vec3("rho", "m", "Deputy position relative to the chief, Hill frame (eq. 5a)", Output, false, |m, k| m.out.rho[k], None)
         .real_vec3("rhodot", "m/s", "Deputy velocity relative to the chief, Hill frame (eq. 5b)", Output, false, |m, k| m.out.rho_dot[k], None)
         .real_vec3("r_c", "m", "Chief position, ECI", Output, false, |m, k| m.out.r_c[k], None)
@@ -273,13 +273,6 @@ impl Model for PlantModel {
         self.p.validate()?;
         self.plant = Some(self.p.build(start_time));
         Ok(())
-    }
-
-    fn start(&mut self) {
-        // The counter input as set when initialization ends is the baseline: no impulse is pending.
-        if let Some(p) = &mut self.plant {
-            p.last_impulse_count = self.u.impulse_count;
-        }
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {

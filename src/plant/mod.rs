@@ -17,7 +17,8 @@ pub struct PlantInputs {
     pub q_m: f64,
     /// Commanded impulse Δv in the chief's Hill frame [m/s] (eq. 10b).
     pub dv_hill: Vector3<f64>,
-    /// Impulse counter: the impulse is applied when this differs from the last one applied.
+    /// Impulse counter: the impulse is applied when this differs from the value at the last
+    /// applied impulse (0 before the first), so the n-th commanded impulse carries count n.
     pub impulse_count: i64,
 }
 

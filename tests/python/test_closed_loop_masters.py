@@ -83,12 +83,15 @@ def rms_position(t, e) -> float:
 
 
 @pytest.fixture(scope="session")
-def formation_exe(fmu_dir) -> Path:
-    """The Rust master, built once (after the FMUs, from the same sources)."""
+def formation_exe(fmu_dir, tmp_path_factory) -> Path:
+    """The Rust master, built once (after the FMUs, from the same sources) and copied to a
+    private directory, so that concurrent builds cannot replace it between the runs."""
     cargo = shutil.which("cargo") or "cargo"
     helpers.run([cargo, "build", "--release", "--example", "formation"])
     assert FORMATION_EXE.is_file()
-    return FORMATION_EXE
+    exe = tmp_path_factory.mktemp("formation") / FORMATION_EXE.name
+    shutil.copy2(FORMATION_EXE, exe)
+    return exe
 
 
 @pytest.fixture(scope="session")
@@ -138,7 +141,7 @@ def test_rust_and_fmpy_masters_agree(tmp_path, formation_exe, fmus):
     print(f"\n(a) {len(py.t)} points, final rho: fmpy {py.rho[-1]} m, Rust {rho_rust[-1]} m; "
           f"|d rho| final {d_rho[-1].max():.2e} m (max {d_rho.max():.2e}), "
           f"|d rhodot| final {d_rhodot[-1].max():.2e} m/s (max {d_rhodot.max():.2e}); "
-          f"the Rust CSV has 10 significant digits; trajectory.csv byte-identical: {identical}; "
+          f"trajectory.csv byte-identical: {identical}; "
           f"RMS position {m_py['rms_position']!r} vs {m_rust['rms_position']!r} m; "
           f"fmpy master {py.wall:.2f} s ({1e6 * py.wall / py.steps:.0f} us/step)")
     assert d_rho[-1].max() <= TOL_RHO and d_rhodot[-1].max() <= TOL_RHODOT
@@ -165,8 +168,10 @@ def impulse_grid_run(tmp_path_factory, formation_exe, fmus):
     assert len(tr) == n + 1 and np.max(np.abs(np.diff(tr["t"]) - h)) < 2e-6
     assert rust["metrics"]["impulses"] == 4 * ORBITS_B
     ssp = make_ssp.make_ssp(d / "rust" / "parameters.json", d / "formation.ssp", fmus)
-    rust["rms"] = rms_position(tr["t"], np.column_stack([tr[k] for k in ("e_x", "e_y", "e_z")]))
-    assert rust["rms"] == pytest.approx(rust["metrics"]["rms_position"], rel=1e-9)
+    # metrics.json: the trapezoid RMS of e_x..e_z in full precision (the CSV's t has 6 decimals).
+    rust["rms"] = rust["metrics"]["rms_position"]
+    e_csv = np.column_stack([tr[k] for k in ("e_x", "e_y", "e_z")])
+    assert rms_position(tr["t"], e_csv) == pytest.approx(rust["rms"], rel=1e-9)
     return {"rust": rust, "ssp": ssp, "h": h, "n": n, "stop": rust["parameters"]["stop_time"],
             "scenario": scenario, "dir": d}
 
@@ -290,16 +295,6 @@ def test_fmpy_master_on_impulse_grid(impulse_grid_run, fmus):
     assert rms == pytest.approx(run["rust"]["rms"], rel=1e-9)
 
 
-def _fmpy_failure():
-    from fmpy.fmi1 import FMICallException
-    return FMICallException
-
-
-@pytest.mark.xfail(raises=_fmpy_failure(), strict=True, reason=(
-    "fmpy.ssp.simulate_ssp starts every connector at 0.0 and sets those values as inputs before "
-    "the first doStep (it ignores the SSD's start values), so the controller's first outputs come "
-    "from r_c = v_c = 0, where the elliptic reference (eq. 16 divides by |r_c|) is NaN; the plant "
-    "then refuses q_m/dv = NaN and fmi2SetReal fails"))
 def test_ssp_fmpy_simulate_ssp(impulse_grid_run, tmp_path, monkeypatch):
     from fmpy.ssp.simulation import simulate_ssp
 

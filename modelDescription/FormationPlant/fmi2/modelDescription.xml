@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FormationPlant" guid="{3f5d9d6e-c89b-5cd7-476f-773edffef29c}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FormationPlant" guid="{54efa96d-a2bf-573d-1294-034b8b2107fa}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FormationPlant" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -116,7 +116,7 @@
     <ScalarVariable name="dv_z" valueReference="30" description="Impulse delta-v in the chief's Hill frame, applied once at the start of the step in which impulse_count changes, z component" causality="input" variability="discrete">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="impulse_count" valueReference="31" description="Impulse counter: when it differs from the value at the last applied impulse, dv is applied once at the start of the next step" causality="input" variability="discrete">
+    <ScalarVariable name="impulse_count" valueReference="31" description="Impulse counter: when it differs from its value at the last applied impulse (0 before the first), dv is applied once at the start of the next step" causality="input" variability="discrete">
       <Integer start="0"/>
     </ScalarVariable>
     <ScalarVariable name="rho_x" valueReference="32" description="Deputy position relative to the chief, Hill frame (eq. 5a), x component" causality="output" variability="continuous" initial="calculated">
