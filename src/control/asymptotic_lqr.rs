@@ -1,0 +1,145 @@
+//! Paper 1, Sec. IV: Kalman decomposition of the Lorentz-augmented mean-element system with the
+//! controllability Gramian's eigenvectors (T = [T_c T_u], T⁻¹ = Tᵀ), and Psiaki's asymptotic LQR
+//! on the controllable part (eq. 18–21), with its closed-loop Floquet multipliers (eq. 24).
+
+use super::care;
+use super::mean_element_model::MeanElementModel;
+use crate::analysis::gramian;
+use nalgebra::{Complex, DMatrix, Matrix6, SMatrix, SVector, Vector6};
+
+/// The controllable part has five states.
+pub type Vector5 = SVector<f64, 5>;
+/// 5×5 matrix.
+pub type Matrix5 = SMatrix<f64, 5, 5>;
+
+/// How the error state is scaled before the Gramian is formed (its eigenvectors depend on units).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scaling {
+    /// SI: δa in metres, angles in radians.
+    Si,
+    /// δa divided by the reference a (all six components dimensionless or radians).
+    RelativeA,
+}
+
+impl Scaling {
+    /// The diagonal D of x_s = D x.
+    pub fn diagonal(&self, a: f64) -> Vector6<f64> {
+        match self {
+            Scaling::Si => Vector6::repeat(1.0),
+            Scaling::RelativeA => Vector6::new(1.0 / a, 1.0, 1.0, 1.0, 1.0, 1.0),
+        }
+    }
+}
+
+/// A designed asymptotic LQR (paper 1, eq. 19–21).
+pub struct AsymptoticLqr {
+    /// The linear model.
+    pub model: MeanElementModel,
+    /// x_s = D x.
+    pub d: Vector6<f64>,
+    /// Gramian interval [s].
+    pub span: f64,
+    /// Gramian eigenvalues, ascending (index 0 is ν0's).
+    pub eigenvalues: Vector6<f64>,
+    /// T = [T_c T_u]: columns 0..5 the controllable eigenvectors (largest first), column 5 ν0.
+    pub t: Matrix6<f64>,
+    /// Â = Tᵀ Ã_s T.
+    pub a_hat: Matrix6<f64>,
+    /// Input weight R.
+    pub r: f64,
+    /// Asymptotic Riccati solution P_ss (eq. 20).
+    pub p_ss: Matrix5,
+}
+
+impl AsymptoticLqr {
+    /// Designs the controller: Gramian over [0, span] (eq. 16), T from its eigenvectors, B̂_ss from
+    /// the average over the same interval (eq. 21), P_ss from eq. 20 with Q = q·1, step h [s].
+    pub fn design(
+        model: MeanElementModel,
+        scaling: Scaling,
+        span: f64,
+        q: f64,
+        r: f64,
+        h: f64,
+    ) -> Result<Self, String> {
+        let d = scaling.diagonal(model.z0[0]);
+        let dm = Matrix6::from_diagonal(&d);
+        let dinv = Matrix6::from_diagonal(&d.map(|x| 1.0 / x));
+        let a_s = dm * model.a_tilde() * dinv;
+        let w = gramian::controllability_gramian(&a_s, |t| dm * model.b_tilde(t), 0.0, span, h);
+        let (eigenvalues, vecs) = gramian::sorted_eigen(&w);
+        let mut t = Matrix6::zeros();
+        for k in 0..5 {
+            t.set_column(k, &vecs.column(5 - k));
+        }
+        t.set_column(5, &vecs.column(0));
+        let a_hat = t.transpose() * a_s * t;
+        // Eq. 21: B̂_ss B̂_ssᵀ = (1/Δt) ∫ B̂_c R⁻¹ B̂_cᵀ dτ (trapezoid rule).
+        let n = (span / h).ceil().max(1.0) as usize;
+        let dt = span / n as f64;
+        let mut g = Matrix5::zeros();
+        for k in 0..=n {
+            let bc = Self::b_c(&t, &(dm * model.b_tilde(k as f64 * dt)));
+            let wgt = if k == 0 || k == n { 0.5 } else { 1.0 };
+            g += bc * bc.transpose() * (wgt * dt / (span * r));
+        }
+        let a_c: Matrix5 = a_hat.fixed_view::<5, 5>(0, 0).into_owned();
+        let to_d = |m: &Matrix5| DMatrix::from_column_slice(5, 5, m.as_slice());
+        let p = care::solve_care(&to_d(&a_c), &to_d(&g), &(DMatrix::identity(5, 5) * q))?;
+        let p_ss = Matrix5::from_column_slice(p.as_slice());
+        Ok(Self { model, d, span, eigenvalues, t, a_hat, r, p_ss })
+    }
+
+    fn b_c(t: &Matrix6<f64>, b_s: &Vector6<f64>) -> Vector5 {
+        (t.transpose() * b_s).fixed_rows::<5>(0).into_owned()
+    }
+
+    /// B̂(t) = Tᵀ D B̃(t): the transformed input; its last entry (ν0's) should be nearly zero.
+    pub fn b_hat(&self, t: f64) -> Vector6<f64> {
+        self.t.transpose() * Matrix6::from_diagonal(&self.d) * self.model.b_tilde(t)
+    }
+
+    /// ν0, the uncontrollable direction, in the scaled coordinates.
+    pub fn nu0(&self) -> Vector6<f64> {
+        self.t.column(5).into_owned()
+    }
+
+    /// u = −R⁻¹ B̂_cᵀ(t) P_ss x̂_c (eq. 19) for the mean-element error x (SI).
+    pub fn charge(&self, t: f64, x: &Vector6<f64>) -> f64 {
+        let xh = self.t.transpose() * x.component_mul(&self.d);
+        let bc: Vector5 = self.b_hat(t).fixed_rows::<5>(0).into_owned();
+        -(bc.transpose() * self.p_ss * xh.fixed_rows::<5>(0))[0] / self.r
+    }
+
+    /// Monodromy matrix of the closed loop in x̂ over [0, period] (eq. 24), RK4 step h.
+    pub fn monodromy(&self, period: f64, h: f64) -> Matrix6<f64> {
+        let mut gain = SMatrix::<f64, 5, 6>::zeros();
+        gain.fixed_view_mut::<5, 5>(0, 0).copy_from(&self.p_ss);
+        let a_cl = |t: f64| {
+            let b = self.b_hat(t);
+            let bc: Vector5 = b.fixed_rows::<5>(0).into_owned();
+            self.a_hat - b * (bc.transpose() * gain) / self.r
+        };
+        let n = (period / h).ceil() as usize;
+        let dt = period / n as f64;
+        let mut phi = Matrix6::identity();
+        for k in 0..n {
+            let t = k as f64 * dt;
+            let (a0, am, a1) = (a_cl(t), a_cl(t + 0.5 * dt), a_cl(t + dt));
+            let k1 = a0 * phi;
+            let k2 = am * (phi + k1 * (0.5 * dt));
+            let k3 = am * (phi + k2 * (0.5 * dt));
+            let k4 = a1 * (phi + k3 * dt);
+            phi += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        }
+        phi
+    }
+
+    /// Floquet multipliers of the closed loop over one period, sorted by magnitude.
+    pub fn floquet_multipliers(&self, period: f64, h: f64) -> Result<Vec<Complex<f64>>, String> {
+        let phi = self.monodromy(period, h);
+        let mut m = gramian::eigenvalues(&DMatrix::from_column_slice(6, 6, phi.as_slice()))?;
+        m.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+        Ok(m)
+    }
+}
