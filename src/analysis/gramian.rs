@@ -45,6 +45,14 @@ pub fn sorted_eigen(w: &Matrix6<f64>) -> (Vector6<f64>, Matrix6<f64>) {
     (vals, vecs)
 }
 
+/// Eigenvalues of a general square matrix via nalgebra's real Schur form, with an iteration cap
+/// (nalgebra's `complex_eigenvalues` iterates without one and can loop on hard matrices).
+pub fn eigenvalues(m: &nalgebra::DMatrix<f64>) -> Result<Vec<nalgebra::Complex<f64>>, String> {
+    let schur = nalgebra::Schur::try_new(m.clone(), f64::EPSILON, 100_000)
+        .ok_or("the Schur iteration did not converge")?;
+    Ok(schur.complex_eigenvalues().iter().copied().collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -72,12 +80,4 @@ mod tests {
             }
         }
     }
-}
-
-/// Eigenvalues of a general square matrix via nalgebra's real Schur form, with an iteration cap
-/// (nalgebra's `complex_eigenvalues` iterates without one and can loop on hard matrices).
-pub fn eigenvalues(m: &nalgebra::DMatrix<f64>) -> Result<Vec<nalgebra::Complex<f64>>, String> {
-    let schur = nalgebra::Schur::try_new(m.clone(), f64::EPSILON, 100_000)
-        .ok_or("the Schur iteration did not converge")?;
-    Ok(schur.complex_eigenvalues().iter().copied().collect())
 }

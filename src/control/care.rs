@@ -66,7 +66,7 @@ pub fn solve_care(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Resul
         }
     }
     let res = residual(a, g, q, &p);
-    if !(res < 1e-9) {
+    if res.is_nan() || res >= 1e-9 {
         return Err(format!("CARE residual {res:e} after refinement"));
     }
     let closed = a - g * &p;
