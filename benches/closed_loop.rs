@@ -16,7 +16,7 @@ fn vr<M: Model>(name: &str) -> u32 {
 fn main() {
     let p = ControllerParams::default();
     let t0 = Instant::now();
-    let lqr = p.design();
+    let lqr = p.design_cartesian();
     println!(
         "Riccati pass, 10 orbits, RK4 {} s, stored every {} steps: {:.3} s, {} nodes, {:.2} MB",
         p.riccati_step,
@@ -31,7 +31,7 @@ fn main() {
         let names = |b: &[&str]| -> Vec<String> {
             b.iter().flat_map(|b| ["x", "y", "z"].map(|a| format!("{b}_{a}"))).collect()
         };
-        let meas = names(&["rho", "rhodot", "r_c", "v_c"]);
+        let meas = names(&["rho", "rhodot", "r_c", "v_c", "r_d", "v_d"]);
         let p_out: Vec<u32> = meas.iter().map(|n| vr::<PlantModel>(n)).collect();
         let c_in: Vec<u32> = meas.iter().map(|n| vr::<ControllerModel>(n)).collect();
         let dv = names(&["dv"]);

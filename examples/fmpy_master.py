@@ -300,7 +300,7 @@ def run(scenario_path, fmu_dir, comm_step=None, orbits=None, overrides=(), progr
         stop = sc.orbits * period
         plant.init(stop, sc.plant)
         P = plant.fmu
-        plant_out = plant.vrs(names("rho", "rhodot", "r_c", "v_c"))
+        plant_out = plant.vrs(names("rho", "rhodot", "r_c", "v_c", "r_d", "v_d"))
         f_l = plant.vrs(names("f_L"))
         plant_in = plant.vrs(["q_m"] + names("dv"))
         plant_count = [plant.vr("impulse_count")]
@@ -309,7 +309,7 @@ def run(scenario_path, fmu_dir, comm_step=None, orbits=None, overrides=(), progr
             ctrl = Slave(fmu_dir / CONTROLLER_FMU, "controller")
             ctrl.init(stop, sc.controller)
             C = ctrl.fmu
-            ctrl_in = ctrl.vrs(names("rho", "rhodot", "r_c", "v_c"))
+            ctrl_in = ctrl.vrs(names("rho", "rhodot", "r_c", "v_c", "r_d", "v_d"))
             ctrl_out = ctrl.vrs(["q_m", "next_impulse_time", "J"] + names("dv", "e_pos", "e_vel"))
             ctrl_count = [ctrl.vr("impulse_count")]
             ref_vr = ctrl.vrs(names("rho_ref", "rhodot_ref"))

@@ -122,6 +122,7 @@ fn run(args: Args) -> Result<(), String> {
             ("max |e_x| [m]", "max_x", m.max_position[0]),
             ("max |e_y| [m]", "max_y", m.max_position[1]),
             ("max |e_z| [m]", "max_z", m.max_position[2]),
+            ("max |e_H| [m]", "max_position_norm", m.max_position_norm),
             ("mean |dv| per orbit [m/s]", "dv_per_orbit", m.dv_per_orbit),
             ("max |q_m| [C/kg]", "max_charge", m.max_charge),
         ] {

@@ -11,7 +11,7 @@ parameters including the deputy's initial state as the master placed it.
 Output: a zip with SystemStructure.ssd, resources/FormationPlant.fmu and (closed loop)
 resources/HybridLqrController.fmu. The SSD
 
-* connects plant rho_*, rhodot_*, r_c_*, v_c_* -> controller inputs of the same names and
+* connects plant rho_*, rhodot_*, r_c_*, v_c_*, r_d_*, v_d_* -> controller inputs of the same names and
   controller q_m, dv_*, impulse_count -> plant inputs of the same names;
 * declares the controller's e_pos_*, e_vel_*, rho_ref_*, rhodot_ref_*, J, next_impulse_time and
   the plant's f_L_*, dv_total, impulses_applied as (unconnected) output connectors, so engines
@@ -60,7 +60,7 @@ def names(*bases: str) -> list[str]:
 
 
 #: plant output -> controller input (same names)
-MEASUREMENTS = names("rho", "rhodot", "r_c", "v_c")
+MEASUREMENTS = names("rho", "rhodot", "r_c", "v_c", "r_d", "v_d")
 #: controller output -> plant input (same names)
 COMMANDS = ["q_m", *names("dv"), "impulse_count"]
 #: controller outputs exposed for logging only

@@ -26,6 +26,8 @@ SCENARIOS = [
     "paper2_sec43_offset_lorentz_elliptic",
     "paper2_sec43_offset_hybrid4_elliptic",
     "paper2_sec44_hybrid20_gramian",
+    "paper1_equatorial_asymptotic_lqr",
+    "paper1_polar_asymptotic_lqr",
 ]
 
 MEASURES = [
@@ -38,6 +40,7 @@ MEASURES = [
     ("max_x", "max abs e_H,1 (radial)", "m"),
     ("max_y", "max abs e_H,2 (along-track)", "m"),
     ("max_z", "max abs e_H,3 (cross-track)", "m"),
+    ("max_position_norm", "max norm of e_H", "m"),
     ("dv_per_orbit", "mean sum abs(nu_k) per orbit", "m/s"),
     ("max_charge", "max abs specific charge", "C/kg"),
 ]
@@ -91,7 +94,8 @@ def main() -> None:
     for name in SCENARIOS:
         sc = tomllib.loads((ROOT / "scenarios" / f"{name}.toml").read_text())
         paper = sc.get("paper", {})
-        elliptic = sc["controller"].get("reference", 1) == 1
+        ctrl = sc["controller"]
+        elliptic = ctrl.get("formulation", 0) == 0 and ctrl.get("reference", 1) == 1
         runs = {r: run(name, r) for r in (READINGS if elliptic else [None])}
         main_run = runs[1] if elliptic else runs[None]
         for png in ("position_error.png", "specific_charge.png"):

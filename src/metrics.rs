@@ -33,6 +33,8 @@ pub struct Metrics {
     pub rms_velocity: f64,
     /// max |e_H,i| per Hill axis [m].
     pub max_position: [f64; 3],
+    /// max ‖δρ_H‖ [m] (paper 1, Sec. V).
+    pub max_position_norm: f64,
     /// Mean Σ|ν_k| per orbit [m/s].
     pub dv_per_orbit: f64,
     /// max |q̂| [C/kg].
@@ -54,6 +56,7 @@ pub fn compute(samples: &[Sample], impulses: &[Vector3<f64>], cost: f64, period:
     let (mut pos, mut vel, mut q2, mut f2) = (0.0, 0.0, 0.0, 0.0);
     let mut max_position = [0.0f64; 3];
     let mut max_charge = 0.0f64;
+    let mut max_position_norm = 0.0f64;
     for w in samples.windows(2) {
         let h = w[1].t - w[0].t;
         let p = |s: &Sample| s.e.fixed_rows::<3>(0).norm_squared();
@@ -68,6 +71,7 @@ pub fn compute(samples: &[Sample], impulses: &[Vector3<f64>], cost: f64, period:
             *m = m.max(s.e[k].abs());
         }
         max_charge = max_charge.max(s.q_m.abs());
+        max_position_norm = max_position_norm.max(s.e.fixed_rows::<3>(0).norm());
     }
     let sum_sq: f64 = impulses.iter().map(|v| v.norm_squared()).sum();
     let sum_abs: f64 = impulses.iter().map(|v| v.norm()).sum();
@@ -79,6 +83,7 @@ pub fn compute(samples: &[Sample], impulses: &[Vector3<f64>], cost: f64, period:
         rms_position: (pos / span).sqrt(),
         rms_velocity: (vel / span).sqrt(),
         max_position,
+        max_position_norm,
         // `+ 0.0`: an empty sum is -0.0.
         dv_per_orbit: sum_abs / (span / period) + 0.0,
         max_charge,

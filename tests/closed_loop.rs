@@ -127,3 +127,21 @@ fn impulses_land_on_their_times() {
         assert!(r.samples.iter().any(|s| (s.t - tk).abs() < 1e-6), "no communication point at t_{k} = {tk}");
     }
 }
+
+/// Paper 1, Sec. V: the Lorentz-only asymptotic LQR on the mean-element model keeps the
+/// nonlinear closed loop bounded (max position error under 100 m) over 30 orbits, equatorial and
+/// polar, with specific charges of order 1e-4 C/kg.
+#[test]
+fn paper1_asymptotic_lqr_stays_bounded_for_thirty_orbits() {
+    for name in ["paper1_equatorial_asymptotic_lqr", "paper1_polar_asymptotic_lqr"] {
+        let mut sc = scenario(name);
+        sc.orbits = 30.0;
+        let m = run(&sc, sc.comm_step).metrics.expect("closed loop");
+        eprintln!(
+            "{name}: max |e_H| {:.2} m (paper, 15 orbits: {} m), max |q/m| {:.2e} C/kg",
+            m.max_position_norm, sc.paper["max_position_norm"], m.max_charge
+        );
+        assert!(m.max_position_norm < 100.0, "{name}: max error {} m", m.max_position_norm);
+        assert!(m.max_charge > 1e-5 && m.max_charge < 1e-3, "{name}: max charge {:e}", m.max_charge);
+    }
+}

@@ -144,12 +144,12 @@ pub fn run(
     let stop = sc.orbits * period;
     let mut plant = Slave::load(&fmu_dir.join("FormationPlant.fmu"), "plant")?;
     plant.init(stop, &sc.plant)?;
-    let plant_out = plant.vrs(&names(&["rho", "rhodot", "r_c", "v_c"]))?;
+    let plant_out = plant.vrs(&names(&["rho", "rhodot", "r_c", "v_c", "r_d", "v_d"]))?;
     let f_l = plant.vrs(&names(&["f_L"]))?;
     let plant_q = plant.vrs(&["q_m".to_string()])?;
     let plant_dv = plant.vrs(&names(&["dv"]))?;
     let plant_count = plant.vr("impulse_count")?.0;
-    let mut meas = [0.0; 12];
+    let mut meas = [0.0; 18];
 
     let mut ctrl = match &sc.controller {
         Some(params) => {
@@ -159,7 +159,7 @@ pub fn run(
         }
         None => None,
     };
-    let ctrl_in = names(&["rho", "rhodot", "r_c", "v_c"]);
+    let ctrl_in = names(&["rho", "rhodot", "r_c", "v_c", "r_d", "v_d"]);
     let mut ctrl_out_names = vec!["q_m".to_string(), "next_impulse_time".to_string(), "J".to_string()];
     ctrl_out_names.extend(names(&["dv", "e_pos", "e_vel"]));
     let (ctrl_in_vr, ctrl_out_vr, ref_vr, ctrl_count) = match &ctrl {

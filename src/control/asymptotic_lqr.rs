@@ -143,3 +143,59 @@ impl AsymptoticLqr {
         Ok(m)
     }
 }
+
+/// The mean-element error and the reference position from measured ECI states (paper 1, eq. 7):
+/// x = (z̄_d − z̄_c) − δz̄_r, with both mean element sets from the same Brouwer map.
+pub struct MeanElementTracker {
+    /// Gravity constants of the osculating ↔ mean map.
+    pub gravity: crate::astro::constants::GravityParams,
+    /// Reference differential mean elements δz̄_r.
+    pub dz_r: Vector6<f64>,
+    /// The designed controller.
+    pub lqr: AsymptoticLqr,
+}
+
+/// Wraps an angle difference into (−π, π].
+fn wrap_pi(x: f64) -> f64 {
+    let y = (x + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    if y == -std::f64::consts::PI { std::f64::consts::PI } else { y }
+}
+
+impl MeanElementTracker {
+    /// x = (z̄_d − z̄_c) − δz̄_r with the angle differences wrapped.
+    pub fn error(
+        &self,
+        (r_c, v_c): (&nalgebra::Vector3<f64>, &nalgebra::Vector3<f64>),
+        (r_d, v_d): (&nalgebra::Vector3<f64>, &nalgebra::Vector3<f64>),
+    ) -> Vector6<f64> {
+        use crate::astro::mean_elements::mean_from_state;
+        let mut x =
+            mean_from_state(r_d, v_d, &self.gravity) - mean_from_state(r_c, v_c, &self.gravity) - self.dz_r;
+        for k in [2, 5] {
+            x[k] = wrap_pi(x[k]);
+        }
+        x
+    }
+
+    /// Reference relative state in the chief's Hill frame: the deputy on z̄_c + δz̄_r against the
+    /// chief on z̄_c, both through the same mean → osculating map, so its error cancels.
+    pub fn reference_hill(
+        &self,
+        r_c: &nalgebra::Vector3<f64>,
+        v_c: &nalgebra::Vector3<f64>,
+    ) -> (nalgebra::Vector3<f64>, nalgebra::Vector3<f64>) {
+        use crate::astro::mean_elements::{mean_from_state, state_from_mean};
+        let zc = mean_from_state(r_c, v_c, &self.gravity);
+        let (rc, vc) = state_from_mean(&zc, &self.gravity);
+        let (rd, vd) = state_from_mean(&(zc + self.dz_r), &self.gravity);
+        let fp = crate::astro::gravity::j2_perturbation(&self.gravity, r_c);
+        crate::astro::hill_frame::HillFrame::new(r_c, v_c, &fp).to_hill(&(rd - rc), &(vd - vc))
+    }
+}
+
+impl AsymptoticLqr {
+    /// The controllable coordinates x̂_c = T_cᵀ D x.
+    pub fn x_hat_c(&self, x: &Vector6<f64>) -> Vector5 {
+        (self.t.transpose() * x.component_mul(&self.d)).fixed_rows::<5>(0).into_owned()
+    }
+}

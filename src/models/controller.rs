@@ -3,12 +3,14 @@
 
 use super::plant::ChiefOrbit;
 use crate::analysis::gramian;
-use crate::astro::constants::{MU_EARTH, R_EARTH};
+use crate::astro::constants::{GravityParams, MU_EARTH, R_EARTH};
 use crate::astro::magnetic_field::DipoleParams;
+use crate::control::asymptotic_lqr::{AsymptoticLqr, MeanElementTracker, Scaling};
 use crate::control::hybrid_lqr::{
     Eq16Reading, HybridLqr, Measurement, Reference, RiccatiGrid, Weights, impulse_times,
 };
 use crate::control::linear_model::{CartesianModel, KeplerOrbit};
+use crate::control::mean_element_model::{MeanElementModel, synodic_orbits};
 use crate::fmi::bytes::{ByteReader, ByteWriter};
 use crate::fmi::model::{Causality, DefaultExperiment, Feedthrough, Model, Table, Variable};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
@@ -55,6 +57,18 @@ pub struct ControllerParams {
     pub gramian_orbits: f64,
     /// RK4 step of the backward Riccati pass [s].
     pub riccati_step: f64,
+    /// 0: Cartesian hybrid LQR (paper 2); 1: mean-element asymptotic LQR (paper 1).
+    pub formulation: i64,
+    /// Gravity constants of the mean-element map and drift (formulation 1).
+    pub gravity: GravityParams,
+    /// Reference differential mean elements δz̄_r = [δa, δi, δΩ, δq1, δq2, δλ] (formulation 1).
+    pub dz_r: Vector6<f64>,
+    /// Q and R of the asymptotic LQR (formulation 1).
+    pub me_weights: [f64; 2],
+    /// State scaling for the Gramian: 0 δa/a, 1 SI (formulation 1).
+    pub me_scaling: i64,
+    /// Gramian and averaging interval in orbits (0: the synodic period).
+    pub me_gramian_orbits: f64,
     /// Store P every this many RK4 steps.
     pub riccati_store_every: i64,
 }
@@ -81,6 +95,12 @@ impl Default for ControllerParams {
             gramian_scale: [1e5, 4e11],
             gramian_orbits: 0.0,
             riccati_step: 1.0,
+            formulation: 0,
+            gravity: GravityParams::default(),
+            dz_r: Vector6::zeros(),
+            me_weights: [5e7, 1e3],
+            me_scaling: 0,
+            me_gramian_orbits: 0.0,
             riccati_store_every: 10,
         }
     }
@@ -118,6 +138,37 @@ impl ControllerParams {
             if v.is_nan() || v < 0.0 {
                 return Err(format!("{name} = {v} must be non-negative"));
             }
+        }
+        if !(0..=1).contains(&self.formulation) {
+            return Err(format!(
+                "formulation = {} must be 0 (Cartesian, paper 2) or 1 (mean elements, paper 1)",
+                self.formulation
+            ));
+        }
+        if self.formulation == 1 {
+            for (name, v) in
+                [("me_Q", self.me_weights[0]), ("me_R", self.me_weights[1]), ("R_e", self.gravity.r_e)]
+            {
+                if v.is_nan() || v <= 0.0 {
+                    return Err(format!("{name} = {v} must be positive"));
+                }
+            }
+            if self.me_gramian_orbits.is_nan() || self.me_gramian_orbits < 0.0 {
+                return Err(format!("me_gramian_orbits = {} must be non-negative", self.me_gramian_orbits));
+            }
+            if !(0..=1).contains(&self.me_scaling) {
+                return Err(format!("me_scaling = {} must be 0 (delta a / a) or 1 (SI)", self.me_scaling));
+            }
+            let i = self.chief.i.to_degrees();
+            if !(0.1..=179.9).contains(&i) {
+                return Err(format!(
+                    "chief_i = {i} deg with formulation = 1: Gauss's equations (paper 1 eq. 5) are singular at i = 0 and 180 deg; use i >= 0.1 deg (the paper's near-equatorial case is 1 deg)"
+                ));
+            }
+            if self.impulses_per_orbit != 0 {
+                return Err("impulses_per_orbit > 0 with formulation = 1: the impulsive law of paper 1 eq. 22-23 is not implemented; use 0".into());
+            }
+            return Ok(());
         }
         if !(0..=1).contains(&self.reference) {
             return Err(format!("reference = {} must be 0 (circular) or 1 (elliptic)", self.reference));
@@ -163,7 +214,39 @@ impl ControllerParams {
     }
 
     /// Designs the controller these parameters describe (runs the Riccati pass).
-    pub fn design(&self) -> HybridLqr {
+    /// Designs the law these parameters select (runs the Riccati pass or the Gramian + CARE).
+    pub fn design(&self) -> Result<Law, String> {
+        if self.formulation == 1 {
+            return self.design_mean_element().map(Law::MeanElement);
+        }
+        Ok(Law::Cartesian(self.design_cartesian()))
+    }
+
+    /// Paper 1: the model about z̄_r = chief mean elements + δz̄_r, Gramian over the synodic period
+    /// (or `me_gramian_orbits`), asymptotic LQR with Q = me_Q·1, R = me_R.
+    pub fn design_mean_element(&self) -> Result<MeanElementTracker, String> {
+        let z0 = self.chief.nonsingular() + self.dz_r;
+        let model = MeanElementModel::new(self.gravity, self.field, z0);
+        let orbits = if self.me_gramian_orbits > 0.0 {
+            self.me_gramian_orbits
+        } else {
+            synodic_orbits(model.period(), self.field.omega_e, 0.05) as f64
+        };
+        let scaling = if self.me_scaling == 0 { Scaling::RelativeA } else { Scaling::Si };
+        let lqr = AsymptoticLqr::design(
+            model,
+            scaling,
+            orbits * model.period(),
+            self.me_weights[0],
+            self.me_weights[1],
+            10.0,
+        )
+        .map_err(|e| format!("mean-element design (me_Q, me_R, me_scaling): {e}"))?;
+        Ok(MeanElementTracker { gravity: self.gravity, dz_r: self.dz_r, lqr })
+    }
+
+    /// Paper 2: the Cartesian hybrid LQR.
+    pub fn design_cartesian(&self) -> HybridLqr {
         let nominal = self.nominal_orbit();
         let (orbit, reference) = if self.reference == 0 {
             (
@@ -219,10 +302,19 @@ pub fn gramian_weights(model: &CartesianModel, scale: [f64; 2], span: f64) -> (M
     (q_ct * scale[0], z * z.transpose() * scale[1])
 }
 
-/// Outputs at the current communication point.
+/// The designed control law of one formulation.
+pub enum Law {
+    /// Paper 2: Cartesian hybrid LQR.
+    Cartesian(HybridLqr),
+    /// Paper 1: mean-element asymptotic LQR on the controllable subspace.
+    MeanElement(MeanElementTracker),
+}
+
+/// Outputs at the current communication point, and the cost terms they imply.
 #[derive(Clone, Copy, Debug, Default)]
 struct Command {
     e_minus: Vector6<f64>,
+    x: Vector6<f64>,
     rho_ref: Vector3<f64>,
     rho_dot_ref: Vector3<f64>,
     q_m: f64,
@@ -231,6 +323,14 @@ struct Command {
     next_impulse: f64,
     /// The chief state input is a usable orbit (a master may pass zeros before the first step).
     valid: bool,
+    /// State cost density before and after any impulse here (eᵀQ_ct e, or x̂_cᵀ Q x̂_c).
+    state_cost: [f64; 2],
+    /// Input cost density R u².
+    input_cost: f64,
+    /// Impulse cost eᵀQ_ds e + νᵀR_ds ν of an impulse here.
+    impulse_cost: f64,
+    /// Terminal cost density eᵀ S e at this point.
+    terminal: f64,
 }
 
 /// The controller FMU model.
@@ -239,12 +339,14 @@ pub struct ControllerModel {
     pub p: ControllerParams,
     /// Inputs: the measured relative and chief states.
     pub m: Measurement,
-    lqr: Option<HybridLqr>,
+    /// Input: deputy ECI position and velocity (formulation 1).
+    pub deputy: (Vector3<f64>, Vector3<f64>),
+    law: Option<Law>,
     t: f64,
     fired: usize,
     cost_continuous: f64,
     cost_impulses: f64,
-    /// Weight (h/2) of the current point's ½eᵀQe in the trapezoid of the step that ended here.
+    /// Weight (h/2) of the current point's ½ state cost in the trapezoid of the step that ended here.
     pending_half_step: f64,
     cmd: Command,
 }
@@ -256,15 +358,65 @@ impl ControllerModel {
 
     /// Running cost of eq. 18 up to now, excluding the terminal term.
     fn running_cost(&self) -> f64 {
-        let Some(l) = &self.lqr else { return 0.0 };
-        self.cost_continuous
-            + self.cost_impulses
-            + 0.5 * self.pending_half_step * Self::quad(&l.weights.q_ct, &self.cmd.e_minus)
+        self.cost_continuous + self.cost_impulses + 0.5 * self.pending_half_step * self.cmd.state_cost[0]
     }
 
     fn total_cost(&self) -> f64 {
-        let Some(l) = &self.lqr else { return 0.0 };
-        self.running_cost() + 0.5 * Self::quad(&l.weights.s, &self.cmd.e_minus)
+        self.running_cost() + 0.5 * self.cmd.terminal
+    }
+
+    /// The Cartesian law's command (paper 2, eq. 17, 20a, 20b).
+    fn cartesian(&self, l: &HybridLqr) -> Command {
+        let t = self.t;
+        let (rho_ref, rho_dot_ref) = l.reference_state(t, &self.m.r_c, &self.m.v_c);
+        let e_minus = HybridLqr::error(&self.m, &(rho_ref, rho_dot_ref));
+        let pending = self.fired < l.impulses.len() && t >= l.impulses[self.fired] - 1e-6;
+        let dv = if pending { l.impulse(l.impulses[self.fired], &e_minus) } else { Vector3::zeros() };
+        let mut e_plus = e_minus;
+        for k in 0..3 {
+            e_plus[3 + k] += dv[k];
+        }
+        let next = l.impulses.get(self.fired + pending as usize).copied().unwrap_or(l.t_f);
+        let w = &l.weights;
+        let q_m = l.charge(t, &e_plus);
+        Command {
+            e_minus,
+            x: Vector6::zeros(),
+            rho_ref,
+            rho_dot_ref,
+            q_m,
+            dv,
+            pending,
+            next_impulse: next,
+            valid: true,
+            state_cost: [Self::quad(&w.q_ct, &e_minus), Self::quad(&w.q_ct, &e_plus)],
+            input_cost: w.r_ct * q_m * q_m,
+            impulse_cost: Self::quad(&w.q_ds, &e_minus) + (dv.transpose() * w.r_ds * dv)[0],
+            terminal: Self::quad(&w.s, &e_minus),
+        }
+    }
+
+    /// The mean-element law's command (paper 1, eq. 7, 19).
+    fn mean_element(&self, me: &MeanElementTracker) -> Command {
+        let (r_c, v_c) = (&self.m.r_c, &self.m.v_c);
+        let x = me.error((r_c, v_c), (&self.deputy.0, &self.deputy.1));
+        let (rho_ref, rho_dot_ref) = me.reference_hill(r_c, v_c);
+        let e = HybridLqr::error(&self.m, &(rho_ref, rho_dot_ref));
+        let q_m = me.lqr.charge(self.t, &x);
+        let xh = me.lqr.x_hat_c(&x);
+        let state = self.p.me_weights[0] * xh.norm_squared();
+        Command {
+            e_minus: e,
+            x,
+            rho_ref,
+            rho_dot_ref,
+            q_m,
+            next_impulse: self.p.horizon_orbits * self.p.period(),
+            valid: true,
+            state_cost: [state, state],
+            input_cost: me.lqr.r * q_m * q_m,
+            ..Default::default()
+        }
     }
 }
 
@@ -305,10 +457,25 @@ fn table() -> Vec<Variable<ControllerModel>> {
         .real_param("gramian_orbits", "1", "Interval of the controllability Gramian in orbits (0: the horizon)", None, None, |m, _| m.p.gramian_orbits, |m, _, v| m.p.gramian_orbits = v)
         .real_param("riccati_step", "s", "RK4 step of the backward Riccati pass (eq. 19a)", None, None, |m, _| m.p.riccati_step, |m, _, v| m.p.riccati_step = v)
         .integer("riccati_store_every", "P(t) is stored every this many Riccati steps (Hermite interpolation between)", Parameter, Some(1), None, |m| m.p.riccati_store_every, Some(|m, v| m.p.riccati_store_every = v))
+        .integer("formulation", "Control formulation: 0 = Cartesian hybrid LQR (Vatankhahghadim & Damaren 2017), 1 = mean-element asymptotic LQR (Sobiesiak & Damaren 2015; chief_* are then mean elements)", Parameter, Some(0), Some(1), |m| m.p.formulation, Some(|m, v| m.p.formulation = v))
+        .real_param("J2", "1", "J2 of the osculating-to-mean map and the secular drift (formulation 1)", None, None, |m, _| m.p.gravity.j2, |m, _, v| m.p.gravity.j2 = v)
+        .real_param("R_e", "m", "Earth equatorial radius of the J2 terms (formulation 1)", None, None, |m, _| m.p.gravity.r_e, |m, _, v| m.p.gravity.r_e = v)
+        .real_param("dz_a", "m", "Reference differential mean semimajor axis (formulation 1, paper 1 Table 1)", None, None, |m, _| m.p.dz_r[0], |m, _, v| m.p.dz_r[0] = v)
+        .real_param("dz_i", "rad", "Reference differential mean inclination (formulation 1)", None, None, |m, _| m.p.dz_r[1], |m, _, v| m.p.dz_r[1] = v)
+        .real_param("dz_raan", "rad", "Reference differential mean RAAN (formulation 1)", None, None, |m, _| m.p.dz_r[2], |m, _, v| m.p.dz_r[2] = v)
+        .real_param("dz_q1", "1", "Reference differential mean q1 = e cos(omega) (formulation 1)", None, None, |m, _| m.p.dz_r[3], |m, _, v| m.p.dz_r[3] = v)
+        .real_param("dz_q2", "1", "Reference differential mean q2 = e sin(omega) (formulation 1)", None, None, |m, _| m.p.dz_r[4], |m, _, v| m.p.dz_r[4] = v)
+        .real_param("dz_lambda", "rad", "Reference differential mean latitude lambda = M + omega (formulation 1)", None, None, |m, _| m.p.dz_r[5], |m, _, v| m.p.dz_r[5] = v)
+        .real_param("me_Q", "1", "State weight Q = me_Q 1 on the controllable coordinates (formulation 1, eq. 20)", None, None, |m, _| m.p.me_weights[0], |m, _, v| m.p.me_weights[0] = v)
+        .real_param("me_R", "1", "Input weight R (formulation 1, eq. 19-21)", None, None, |m, _| m.p.me_weights[1], |m, _, v| m.p.me_weights[1] = v)
+        .integer("me_scaling", "State scaling of the Gramian (formulation 1): 0 = delta a / a, 1 = SI (delta a in m)", Parameter, Some(0), Some(1), |m| m.p.me_scaling, Some(|m, v| m.p.me_scaling = v))
+        .real_param("me_gramian_orbits", "1", "Gramian and averaging interval in orbits (formulation 1; 0 = the synodic period)", None, None, |m, _| m.p.me_gramian_orbits, |m, _, v| m.p.me_gramian_orbits = v)
         .real_vec3("rho", "m", "Measured deputy position relative to the chief, Hill frame", Input, false, |m, k| m.m.rho[k], Some(|m, k, v| m.m.rho[k] = v))
         .real_vec3("rhodot", "m/s", "Measured deputy velocity relative to the chief, Hill frame", Input, false, |m, k| m.m.rho_dot[k], Some(|m, k, v| m.m.rho_dot[k] = v))
         .real_vec3("r_c", "m", "Measured chief position, ECI", Input, false, |m, k| m.m.r_c[k], Some(|m, k, v| m.m.r_c[k] = v))
         .real_vec3("v_c", "m/s", "Measured chief velocity, ECI", Input, false, |m, k| m.m.v_c[k], Some(|m, k, v| m.m.v_c[k] = v))
+        .real_vec3("r_d", "m", "Measured deputy position, ECI (used by formulation 1)", Input, false, |m, k| m.deputy.0[k], Some(|m, k, v| m.deputy.0[k] = v))
+        .real_vec3("v_d", "m/s", "Measured deputy velocity, ECI (used by formulation 1)", Input, false, |m, k| m.deputy.1[k], Some(|m, k, v| m.deputy.1[k] = v))
         .real("next_impulse_time", "s", "Time of the next impulse after this point (the horizon end when none is left)", Output, |m, _| m.cmd.next_impulse, None)
         .discrete(1)
         .real("q_m", "C/kg", "Commanded specific charge (eq. 20a), with P(t+) and the post-impulse error at an impulse time", Output, |m, _| m.cmd.q_m, None)
@@ -320,7 +487,13 @@ fn table() -> Vec<Variable<ControllerModel>> {
         .real_vec3("rhodot_ref", "m/s", "Reference relative velocity (eq. 13 or 15), Hill frame", Output, false, |m, k| m.cmd.rho_dot_ref[k], None)
         .real("J_running", "1", "Hybrid cost of eq. 18 accrued so far (trapezoid over communication points), without the terminal term", Output, |m, _| m.running_cost(), None)
         .real("J", "1", "J_running plus the terminal term 1/2 e^T S e at this point (equals eq. 18 at t_f)", Output, |m, _| m.total_cost(), None)
-        .feedthrough(19, Feedthrough::All);
+        .real("x_a", "m", "Mean-element error x = (z_d - z_c) - dz_r, semimajor axis (formulation 1, eq. 7)", Output, |m, _| m.cmd.x[0], None)
+        .real("x_i", "rad", "Mean-element error, inclination (formulation 1)", Output, |m, _| m.cmd.x[1], None)
+        .real("x_raan", "rad", "Mean-element error, RAAN (formulation 1)", Output, |m, _| m.cmd.x[2], None)
+        .real("x_q1", "1", "Mean-element error, q1 (formulation 1)", Output, |m, _| m.cmd.x[3], None)
+        .real("x_q2", "1", "Mean-element error, q2 (formulation 1)", Output, |m, _| m.cmd.x[4], None)
+        .real("x_lambda", "rad", "Mean-element error, mean latitude (formulation 1)", Output, |m, _| m.cmd.x[5], None)
+        .feedthrough(25, Feedthrough::All);
     t.build()
 }
 
@@ -333,7 +506,8 @@ impl Model for ControllerModel {
         Self {
             p: ControllerParams::default(),
             m: Measurement::default(),
-            lqr: None,
+            deputy: (Vector3::zeros(), Vector3::zeros()),
+            law: None,
             t: 0.0,
             fired: 0,
             cost_continuous: 0.0,
@@ -350,10 +524,13 @@ impl Model for ControllerModel {
 
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
         self.p.validate()?;
-        self.lqr = Some(self.p.design());
+        let law = self.p.design()?;
+        self.fired = match &law {
+            Law::Cartesian(l) => l.impulses.partition_point(|&tk| tk < start_time - 1e-6),
+            Law::MeanElement(_) => 0,
+        };
+        self.law = Some(law);
         self.t = start_time;
-        self.fired =
-            self.lqr.as_ref().map_or(0, |l| l.impulses.partition_point(|&tk| tk < start_time - 1e-6));
         self.cost_continuous = 0.0;
         self.cost_impulses = 0.0;
         self.pending_half_step = 0.0;
@@ -361,69 +538,59 @@ impl Model for ControllerModel {
     }
 
     fn update_outputs(&mut self) {
-        let Some(l) = &self.lqr else { return };
-        let t = self.t;
-        let next = l.impulses.get(self.fired).copied().unwrap_or(l.t_f);
+        let Some(law) = &self.law else { return };
         let h = self.m.r_c.cross(&self.m.v_c).norm();
-        if !(self.m.r_c.norm() > 1.0 && h > 0.0 && h.is_finite()) {
+        let deputy_ok = match law {
+            Law::Cartesian(_) => true,
+            Law::MeanElement(_) => {
+                self.deputy.0.norm() > 1.0 && self.deputy.0.cross(&self.deputy.1).norm() > 0.0
+            }
+        };
+        if !(self.m.r_c.norm() > 1.0 && h > 0.0 && h.is_finite() && deputy_ok) {
             // No measurement yet: command nothing, keep any due impulse pending.
+            let next = match law {
+                Law::Cartesian(l) => l.impulses.get(self.fired).copied().unwrap_or(l.t_f),
+                Law::MeanElement(_) => self.p.horizon_orbits * self.p.period(),
+            };
             self.cmd = Command { next_impulse: next, ..Default::default() };
             return;
         }
-        let (rho_ref, rho_dot_ref) = l.reference_state(t, &self.m.r_c, &self.m.v_c);
-        let e_minus = HybridLqr::error(&self.m, &(rho_ref, rho_dot_ref));
-        let pending = self.fired < l.impulses.len() && t >= l.impulses[self.fired] - 1e-6;
-        let dv = if pending { l.impulse(l.impulses[self.fired], &e_minus) } else { Vector3::zeros() };
-        let mut e_plus = e_minus;
-        for k in 0..3 {
-            e_plus[3 + k] += dv[k];
-        }
-        let next = if pending { l.impulses.get(self.fired + 1).copied().unwrap_or(l.t_f) } else { next };
-        self.cmd = Command {
-            e_minus,
-            rho_ref,
-            rho_dot_ref,
-            q_m: l.charge(t, &e_plus),
-            dv,
-            pending,
-            next_impulse: next,
-            valid: true,
+        self.cmd = match law {
+            Law::Cartesian(l) => self.cartesian(l),
+            Law::MeanElement(me) => self.mean_element(me),
         };
     }
 
     fn next_event_time(&self) -> Option<f64> {
-        self.lqr.as_ref().and_then(|l| l.impulses.get(self.fired + self.cmd.pending as usize).copied())
+        match &self.law {
+            Some(Law::Cartesian(l)) => l.impulses.get(self.fired + self.cmd.pending as usize).copied(),
+            _ => None,
+        }
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
         // The outputs of this point are current (the FMI layer refreshes them before a step).
-        let l = self.lqr.as_ref().ok_or("controller not initialized")?;
+        if self.law.is_none() {
+            return Err("controller not initialized".into());
+        }
         let c = self.cmd;
-        let w = &l.weights;
-        if !c.valid {
-            self.t = t + h;
-            return Ok(());
+        if c.valid {
+            // Close the trapezoid of the previous step with this point's pre-impulse state.
+            self.cost_continuous += 0.5 * self.pending_half_step * c.state_cost[0];
+            if c.pending {
+                self.cost_impulses += 0.5 * c.impulse_cost;
+                self.fired += 1;
+            }
+            // The charge is held over the step (zero-order hold), so its term is exact.
+            self.cost_continuous += 0.5 * h * (0.5 * c.state_cost[1] + c.input_cost);
+            self.pending_half_step = 0.5 * h;
         }
-        // Close the trapezoid of the previous step with this point's pre-impulse error.
-        self.cost_continuous += 0.5 * self.pending_half_step * Self::quad(&w.q_ct, &c.e_minus);
-        if c.pending {
-            self.cost_impulses +=
-                0.5 * (Self::quad(&w.q_ds, &c.e_minus) + (c.dv.transpose() * w.r_ds * c.dv)[0]);
-            self.fired += 1;
-        }
-        let mut e_plus = c.e_minus;
-        for k in 0..3 {
-            e_plus[3 + k] += c.dv[k];
-        }
-        // The charge is held over the step (zero-order hold), so its term is exact.
-        self.cost_continuous += 0.5 * h * (0.5 * Self::quad(&w.q_ct, &e_plus) + w.r_ct * c.q_m * c.q_m);
-        self.pending_half_step = 0.5 * h;
         self.t = t + h;
         Ok(())
     }
 
     fn save_internal(&self, w: &mut ByteWriter) {
-        w.bool(self.lqr.is_some());
+        w.bool(self.law.is_some());
         w.f64(self.t);
         w.i64(self.fired as i64);
         w.f64(self.cost_continuous);
@@ -436,8 +603,11 @@ impl Model for ControllerModel {
         let (t, fired) = (r.f64()?, r.i64()?);
         let (cc, ci, ph) = (r.f64()?, r.f64()?, r.f64()?);
         // The Riccati solution is a function of the parameters: redo it rather than store it.
-        self.lqr = if designed { Some(self.p.design()) } else { None };
-        let n = self.lqr.as_ref().map_or(0, |l| l.impulses.len());
+        self.law = if designed { Some(self.p.design()?) } else { None };
+        let n = match &self.law {
+            Some(Law::Cartesian(l)) => l.impulses.len(),
+            _ => 0,
+        };
         if fired < 0 || fired as usize > n {
             return Err(format!("FMU state: {fired} impulses fired, the schedule has {n}"));
         }

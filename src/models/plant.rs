@@ -4,6 +4,7 @@ use crate::astro::constants::GravityParams;
 use crate::astro::kepler::{self, Elements};
 use crate::astro::lorentz;
 use crate::astro::magnetic_field::DipoleParams;
+use crate::astro::mean_elements;
 use crate::control::reference;
 use crate::fmi::bytes::{ByteReader, ByteWriter};
 use crate::fmi::model::{Causality, DefaultExperiment, Feedthrough, Model, Table, Variable};
@@ -53,6 +54,12 @@ impl ChiefOrbit {
         }
     }
 
+    /// The nonsingular set [a, i, Ω, q1, q2, λ] of these elements (paper 1, Sec. II).
+    pub fn nonsingular(&self) -> mean_elements::Nonsingular {
+        let (q1, q2) = (self.e * self.argp.cos(), self.e * self.argp.sin());
+        mean_elements::nonsingular(self.a, self.i, self.raan, q1, q2, self.m0 + self.argp)
+    }
+
     /// Checks the orbit is a bound ellipse above the Earth; errors name the variable.
     pub fn validate(&self, prefix: &str, r_e: f64) -> Result<(), String> {
         if !(0.0..1.0).contains(&self.e) {
@@ -88,6 +95,8 @@ pub struct PlantParams {
     pub gravity: GravityParams,
     /// Field model.
     pub field: DipoleParams,
+    /// The chief_* elements are Brouwer mean elements (converted to osculating at initialization).
+    pub chief_mean: bool,
     /// J2 on.
     pub j2: bool,
     /// Lorentz force on.
@@ -116,6 +125,7 @@ impl Default for PlantParams {
             rho_dot0,
             gravity,
             field: DipoleParams::default(),
+            chief_mean: false,
             j2: true,
             lorentz: true,
             integrator: 0,
@@ -168,7 +178,26 @@ impl PlantParams {
 
     /// A plant at the initial state these parameters describe.
     pub fn build(&self, t0: f64) -> Plant {
-        Plant::new(self.forces(), self.integrator(), t0, &self.chief.elements(), &self.rho0, &self.rho_dot0)
+        if self.chief_mean {
+            let (r, v) = mean_elements::state_from_mean(&self.chief.nonsingular(), &self.gravity);
+            Plant::from_chief_state(
+                self.forces(),
+                self.integrator(),
+                t0,
+                (&r, &v),
+                &self.rho0,
+                &self.rho_dot0,
+            )
+        } else {
+            Plant::new(
+                self.forces(),
+                self.integrator(),
+                t0,
+                &self.chief.elements(),
+                &self.rho0,
+                &self.rho_dot0,
+            )
+        }
     }
 }
 
@@ -225,6 +254,7 @@ fn table() -> Vec<Variable<PlantModel>> {
         .real_param("dipole_coelevation", "rad", "Coelevation of the dipole axis (southern-pointing, direction of g11, h11, g10) in the Earth-fixed frame (DGRF 1975: 168.7 deg)", None, None, |m, _| m.p.field.coelevation, |m, _, v| m.p.field.coelevation = v)
         .real_param("dipole_longitude", "rad", "East longitude of the dipole axis in the Earth-fixed frame (DGRF 1975: 109.5 deg)", None, None, |m, _| m.p.field.east_longitude, |m, _, v| m.p.field.east_longitude = v)
         .real_param("greenwich_angle0", "rad", "Greenwich sidereal angle at t = 0", None, None, |m, _| m.p.field.greenwich0, |m, _, v| m.p.field.greenwich0 = v)
+        .boolean("chief_mean_elements", "The chief_* elements are Brouwer mean elements (first order, Schaub & Junkins App. F), converted to osculating at initialization", Parameter, |m| m.p.chief_mean as i64, Some(|m, v| m.p.chief_mean = v != 0))
         .boolean("enable_J2", "Include the J2 perturbation on chief and deputy", Parameter, |m| m.p.j2 as i64, Some(|m, v| m.p.j2 = v != 0))
         .boolean("enable_lorentz", "Include the Lorentz force on the charged deputy", Parameter, |m| m.p.lorentz as i64, Some(|m, v| m.p.lorentz = v != 0))
         .integer("integrator", "Integration method: 0 = fixed-step RK4 (step rk4_step), 1 = adaptive DOP853 (rel_tol, abs_tol)", Parameter, Some(0), Some(1), |m| m.p.integrator, Some(|m, v| m.p.integrator = v))

@@ -55,6 +55,19 @@ impl Plant {
         rho_dot_h: &Vector3<f64>,
     ) -> Self {
         let (r_c, v_c) = kepler::elements_to_state(forces.gravity.mu, chief);
+        Self::from_chief_state(forces, integrator, t0, (&r_c, &v_c), rho_h, rho_dot_h)
+    }
+
+    /// As [`Plant::new`], from the chief's ECI state.
+    pub fn from_chief_state(
+        forces: Forces,
+        integrator: Integrator,
+        t0: f64,
+        (r_c, v_c): (&Vector3<f64>, &Vector3<f64>),
+        rho_h: &Vector3<f64>,
+        rho_dot_h: &Vector3<f64>,
+    ) -> Self {
+        let (r_c, v_c) = (*r_c, *v_c);
         let frame = HillFrame::new(&r_c, &v_c, &forces.perturbation(&r_c));
         let (rho, rho_dot) = frame.to_eci(rho_h, rho_dot_h);
         Self {

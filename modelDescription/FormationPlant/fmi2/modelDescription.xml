@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FormationPlant" guid="{54efa96d-a2bf-573d-1294-034b8b2107fa}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FormationPlant" guid="{2f425d05-7eea-4437-3808-2456a811adfc}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FormationPlant" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -86,139 +86,141 @@
     <ScalarVariable name="greenwich_angle0" valueReference="20" description="Greenwich sidereal angle at t = 0" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="enable_J2" valueReference="21" description="Include the J2 perturbation on chief and deputy" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="chief_mean_elements" valueReference="21" description="The chief_* elements are Brouwer mean elements (first order, Schaub &amp; Junkins App. F), converted to osculating at initialization" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="enable_J2" valueReference="22" description="Include the J2 perturbation on chief and deputy" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="enable_lorentz" valueReference="22" description="Include the Lorentz force on the charged deputy" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="enable_lorentz" valueReference="23" description="Include the Lorentz force on the charged deputy" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="integrator" valueReference="23" description="Integration method: 0 = fixed-step RK4 (step rk4_step), 1 = adaptive DOP853 (rel_tol, abs_tol)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="integrator" valueReference="24" description="Integration method: 0 = fixed-step RK4 (step rk4_step), 1 = adaptive DOP853 (rel_tol, abs_tol)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="rk4_step" valueReference="24" description="Maximum RK4 step; each communication step is cut into equal substeps no longer than this" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="rk4_step" valueReference="25" description="Maximum RK4 step; each communication step is cut into equal substeps no longer than this" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="rel_tol" valueReference="25" description="DOP853 relative tolerance" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="rel_tol" valueReference="26" description="DOP853 relative tolerance" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="1e-12"/>
     </ScalarVariable>
-    <ScalarVariable name="abs_tol" valueReference="26" description="DOP853 absolute tolerance (applies to m and m/s state components)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="abs_tol" valueReference="27" description="DOP853 absolute tolerance (applies to m and m/s state components)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="1e-6"/>
     </ScalarVariable>
-    <ScalarVariable name="q_m" valueReference="27" description="Deputy specific charge q/m, held constant over the communication step" causality="input" variability="continuous">
+    <ScalarVariable name="q_m" valueReference="28" description="Deputy specific charge q/m, held constant over the communication step" causality="input" variability="continuous">
       <Real unit="C/kg" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_x" valueReference="28" description="Impulse delta-v in the chief's Hill frame, applied once at the start of the step in which impulse_count changes, x component" causality="input" variability="discrete">
+    <ScalarVariable name="dv_x" valueReference="29" description="Impulse delta-v in the chief's Hill frame, applied once at the start of the step in which impulse_count changes, x component" causality="input" variability="discrete">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_y" valueReference="29" description="Impulse delta-v in the chief's Hill frame, applied once at the start of the step in which impulse_count changes, y component" causality="input" variability="discrete">
+    <ScalarVariable name="dv_y" valueReference="30" description="Impulse delta-v in the chief's Hill frame, applied once at the start of the step in which impulse_count changes, y component" causality="input" variability="discrete">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_z" valueReference="30" description="Impulse delta-v in the chief's Hill frame, applied once at the start of the step in which impulse_count changes, z component" causality="input" variability="discrete">
+    <ScalarVariable name="dv_z" valueReference="31" description="Impulse delta-v in the chief's Hill frame, applied once at the start of the step in which impulse_count changes, z component" causality="input" variability="discrete">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="impulse_count" valueReference="31" description="Impulse counter: when it differs from its value at the last applied impulse (0 before the first), dv is applied once at the start of the next step" causality="input" variability="discrete">
+    <ScalarVariable name="impulse_count" valueReference="32" description="Impulse counter: when it differs from its value at the last applied impulse (0 before the first), dv is applied once at the start of the next step" causality="input" variability="discrete">
       <Integer start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_x" valueReference="32" description="Deputy position relative to the chief, Hill frame (eq. 5a), x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_x" valueReference="33" description="Deputy position relative to the chief, Hill frame (eq. 5a), x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_y" valueReference="33" description="Deputy position relative to the chief, Hill frame (eq. 5a), y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_y" valueReference="34" description="Deputy position relative to the chief, Hill frame (eq. 5a), y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_z" valueReference="34" description="Deputy position relative to the chief, Hill frame (eq. 5a), z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_z" valueReference="35" description="Deputy position relative to the chief, Hill frame (eq. 5a), z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_x" valueReference="35" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_x" valueReference="36" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_y" valueReference="36" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_y" valueReference="37" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_z" valueReference="37" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_z" valueReference="38" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="r_c_x" valueReference="38" description="Chief position, ECI, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_c_x" valueReference="39" description="Chief position, ECI, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="r_c_y" valueReference="39" description="Chief position, ECI, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_c_y" valueReference="40" description="Chief position, ECI, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="r_c_z" valueReference="40" description="Chief position, ECI, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_c_z" valueReference="41" description="Chief position, ECI, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="v_c_x" valueReference="41" description="Chief velocity, ECI, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_c_x" valueReference="42" description="Chief velocity, ECI, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="v_c_y" valueReference="42" description="Chief velocity, ECI, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_c_y" valueReference="43" description="Chief velocity, ECI, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="v_c_z" valueReference="43" description="Chief velocity, ECI, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_c_z" valueReference="44" description="Chief velocity, ECI, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="r_d_x" valueReference="44" description="Deputy position, ECI, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_d_x" valueReference="45" description="Deputy position, ECI, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="r_d_y" valueReference="45" description="Deputy position, ECI, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_d_y" valueReference="46" description="Deputy position, ECI, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="r_d_z" valueReference="46" description="Deputy position, ECI, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_d_z" valueReference="47" description="Deputy position, ECI, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="v_d_x" valueReference="47" description="Deputy velocity, ECI, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_d_x" valueReference="48" description="Deputy velocity, ECI, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="v_d_y" valueReference="48" description="Deputy velocity, ECI, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_d_y" valueReference="49" description="Deputy velocity, ECI, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="v_d_z" valueReference="49" description="Deputy velocity, ECI, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_d_z" valueReference="50" description="Deputy velocity, ECI, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="chief_osc_a" valueReference="50" description="Chief osculating semimajor axis" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="chief_osc_a" valueReference="51" description="Chief osculating semimajor axis" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="chief_osc_e" valueReference="51" description="Chief osculating eccentricity" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="chief_osc_e" valueReference="52" description="Chief osculating eccentricity" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <ScalarVariable name="chief_osc_i" valueReference="52" description="Chief osculating inclination" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="chief_osc_i" valueReference="53" description="Chief osculating inclination" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
-    <ScalarVariable name="chief_osc_raan" valueReference="53" description="Chief osculating right ascension of the ascending node (0 for an equatorial orbit)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="chief_osc_raan" valueReference="54" description="Chief osculating right ascension of the ascending node (0 for an equatorial orbit)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
-    <ScalarVariable name="chief_osc_argp" valueReference="54" description="Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="chief_osc_argp" valueReference="55" description="Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
-    <ScalarVariable name="chief_true_anomaly" valueReference="55" description="Chief osculating true anomaly" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="chief_true_anomaly" valueReference="56" description="Chief osculating true anomaly" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
-    <ScalarVariable name="B_x" valueReference="56" description="Geomagnetic field at the deputy, ECI, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="B_x" valueReference="57" description="Geomagnetic field at the deputy, ECI, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="T"/>
     </ScalarVariable>
-    <ScalarVariable name="B_y" valueReference="57" description="Geomagnetic field at the deputy, ECI, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="B_y" valueReference="58" description="Geomagnetic field at the deputy, ECI, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="T"/>
     </ScalarVariable>
-    <ScalarVariable name="B_z" valueReference="58" description="Geomagnetic field at the deputy, ECI, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="B_z" valueReference="59" description="Geomagnetic field at the deputy, ECI, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="T"/>
     </ScalarVariable>
-    <ScalarVariable name="f_L_x" valueReference="59" description="Lorentz acceleration on the deputy for the current q_m, ECI, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="f_L_x" valueReference="60" description="Lorentz acceleration on the deputy for the current q_m, ECI, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="f_L_y" valueReference="60" description="Lorentz acceleration on the deputy for the current q_m, ECI, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="f_L_y" valueReference="61" description="Lorentz acceleration on the deputy for the current q_m, ECI, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="f_L_z" valueReference="61" description="Lorentz acceleration on the deputy for the current q_m, ECI, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="f_L_z" valueReference="62" description="Lorentz acceleration on the deputy for the current q_m, ECI, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_total" valueReference="62" description="Sum of the magnitudes of the impulses applied so far" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="dv_total" valueReference="63" description="Sum of the magnitudes of the impulses applied so far" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="impulses_applied" valueReference="63" description="Number of impulses applied so far" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="impulses_applied" valueReference="64" description="Number of impulses applied so far" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="33" dependencies=""/>
       <Unknown index="34" dependencies=""/>
       <Unknown index="35" dependencies=""/>
       <Unknown index="36" dependencies=""/>
@@ -245,14 +247,14 @@
       <Unknown index="57" dependencies=""/>
       <Unknown index="58" dependencies=""/>
       <Unknown index="59" dependencies=""/>
-      <Unknown index="60" dependencies="28"/>
-      <Unknown index="61" dependencies="28"/>
-      <Unknown index="62" dependencies="28"/>
-      <Unknown index="63" dependencies=""/>
+      <Unknown index="60" dependencies=""/>
+      <Unknown index="61" dependencies="29"/>
+      <Unknown index="62" dependencies="29"/>
+      <Unknown index="63" dependencies="29"/>
       <Unknown index="64" dependencies=""/>
+      <Unknown index="65" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="33"/>
       <Unknown index="34"/>
       <Unknown index="35"/>
       <Unknown index="36"/>
@@ -284,6 +286,7 @@
       <Unknown index="62"/>
       <Unknown index="63"/>
       <Unknown index="64"/>
+      <Unknown index="65"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HybridLqrController" guid="{f8e09436-ca03-7d9e-e919-961943eea827}" description="Cartesian hybrid LQR (Vatankhahghadim &amp; Damaren 2017): specific-charge command (Lorentz force) and impulsive thrusts tracking a circular or elliptic PCO" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HybridLqrController" guid="{902cb780-fb08-66cc-0462-bf2a8f46e81d}" description="Cartesian hybrid LQR (Vatankhahghadim &amp; Damaren 2017): specific-charge command (Lorentz force) and impulsive thrusts tracking a circular or elliptic PCO" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HybridLqrController" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -124,147 +124,234 @@
     <ScalarVariable name="riccati_store_every" valueReference="33" description="P(t) is stored every this many Riccati steps (Hermite interpolation between)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" start="10"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_x" valueReference="34" description="Measured deputy position relative to the chief, Hill frame, x component" causality="input" variability="continuous">
+    <ScalarVariable name="formulation" valueReference="34" description="Control formulation: 0 = Cartesian hybrid LQR (Vatankhahghadim &amp; Damaren 2017), 1 = mean-element asymptotic LQR (Sobiesiak &amp; Damaren 2015; chief_* are then mean elements)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="J2" valueReference="35" description="J2 of the osculating-to-mean map and the secular drift (formulation 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.001083"/>
+    </ScalarVariable>
+    <ScalarVariable name="R_e" valueReference="36" description="Earth equatorial radius of the J2 terms (formulation 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="6378000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dz_a" valueReference="37" description="Reference differential mean semimajor axis (formulation 1, paper 1 Table 1)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_y" valueReference="35" description="Measured deputy position relative to the chief, Hill frame, y component" causality="input" variability="continuous">
+    <ScalarVariable name="dz_i" valueReference="38" description="Reference differential mean inclination (formulation 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dz_raan" valueReference="39" description="Reference differential mean RAAN (formulation 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dz_q1" valueReference="40" description="Reference differential mean q1 = e cos(omega) (formulation 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dz_q2" valueReference="41" description="Reference differential mean q2 = e sin(omega) (formulation 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dz_lambda" valueReference="42" description="Reference differential mean latitude lambda = M + omega (formulation 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="me_Q" valueReference="43" description="State weight Q = me_Q 1 on the controllable coordinates (formulation 1, eq. 20)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="50000000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="me_R" valueReference="44" description="Input weight R (formulation 1, eq. 19-21)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="me_scaling" valueReference="45" description="State scaling of the Gramian (formulation 1): 0 = delta a / a, 1 = SI (delta a in m)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="me_gramian_orbits" valueReference="46" description="Gramian and averaging interval in orbits (formulation 1; 0 = the synodic period)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="rho_x" valueReference="47" description="Measured deputy position relative to the chief, Hill frame, x component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_z" valueReference="36" description="Measured deputy position relative to the chief, Hill frame, z component" causality="input" variability="continuous">
+    <ScalarVariable name="rho_y" valueReference="48" description="Measured deputy position relative to the chief, Hill frame, y component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_x" valueReference="37" description="Measured deputy velocity relative to the chief, Hill frame, x component" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="rhodot_y" valueReference="38" description="Measured deputy velocity relative to the chief, Hill frame, y component" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="rhodot_z" valueReference="39" description="Measured deputy velocity relative to the chief, Hill frame, z component" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="r_c_x" valueReference="40" description="Measured chief position, ECI, x component" causality="input" variability="continuous">
+    <ScalarVariable name="rho_z" valueReference="49" description="Measured deputy position relative to the chief, Hill frame, z component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="r_c_y" valueReference="41" description="Measured chief position, ECI, y component" causality="input" variability="continuous">
+    <ScalarVariable name="rhodot_x" valueReference="50" description="Measured deputy velocity relative to the chief, Hill frame, x component" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="rhodot_y" valueReference="51" description="Measured deputy velocity relative to the chief, Hill frame, y component" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="rhodot_z" valueReference="52" description="Measured deputy velocity relative to the chief, Hill frame, z component" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="r_c_x" valueReference="53" description="Measured chief position, ECI, x component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="r_c_z" valueReference="42" description="Measured chief position, ECI, z component" causality="input" variability="continuous">
+    <ScalarVariable name="r_c_y" valueReference="54" description="Measured chief position, ECI, y component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="v_c_x" valueReference="43" description="Measured chief velocity, ECI, x component" causality="input" variability="continuous">
+    <ScalarVariable name="r_c_z" valueReference="55" description="Measured chief position, ECI, z component" causality="input" variability="continuous">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_c_x" valueReference="56" description="Measured chief velocity, ECI, x component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="v_c_y" valueReference="44" description="Measured chief velocity, ECI, y component" causality="input" variability="continuous">
+    <ScalarVariable name="v_c_y" valueReference="57" description="Measured chief velocity, ECI, y component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="v_c_z" valueReference="45" description="Measured chief velocity, ECI, z component" causality="input" variability="continuous">
+    <ScalarVariable name="v_c_z" valueReference="58" description="Measured chief velocity, ECI, z component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="next_impulse_time" valueReference="46" description="Time of the next impulse after this point (the horizon end when none is left)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="r_d_x" valueReference="59" description="Measured deputy position, ECI (used by formulation 1), x component" causality="input" variability="continuous">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="r_d_y" valueReference="60" description="Measured deputy position, ECI (used by formulation 1), y component" causality="input" variability="continuous">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="r_d_z" valueReference="61" description="Measured deputy position, ECI (used by formulation 1), z component" causality="input" variability="continuous">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_d_x" valueReference="62" description="Measured deputy velocity, ECI (used by formulation 1), x component" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_d_y" valueReference="63" description="Measured deputy velocity, ECI (used by formulation 1), y component" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_d_z" valueReference="64" description="Measured deputy velocity, ECI (used by formulation 1), z component" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="next_impulse_time" valueReference="65" description="Time of the next impulse after this point (the horizon end when none is left)" causality="output" variability="discrete" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
-    <ScalarVariable name="q_m" valueReference="47" description="Commanded specific charge (eq. 20a), with P(t+) and the post-impulse error at an impulse time" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="q_m" valueReference="66" description="Commanded specific charge (eq. 20a), with P(t+) and the post-impulse error at an impulse time" causality="output" variability="continuous" initial="calculated">
       <Real unit="C/kg"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_x" valueReference="48" description="Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse, x component" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="dv_x" valueReference="67" description="Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse, x component" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_y" valueReference="49" description="Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse, y component" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="dv_y" valueReference="68" description="Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse, y component" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_z" valueReference="50" description="Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse, z component" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="dv_z" valueReference="69" description="Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse, z component" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="impulse_count" valueReference="51" description="Number of impulses commanded so far, including one at this point (wire to the plant's impulse_count)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="impulse_count" valueReference="70" description="Number of impulses commanded so far, including one at this point (wire to the plant's impulse_count)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <ScalarVariable name="e_pos_x" valueReference="52" description="Tracking error rho - rho_ref (eq. 17), before any impulse at this point, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_pos_x" valueReference="71" description="Tracking error rho - rho_ref (eq. 17), before any impulse at this point, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="e_pos_y" valueReference="53" description="Tracking error rho - rho_ref (eq. 17), before any impulse at this point, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_pos_y" valueReference="72" description="Tracking error rho - rho_ref (eq. 17), before any impulse at this point, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="e_pos_z" valueReference="54" description="Tracking error rho - rho_ref (eq. 17), before any impulse at this point, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_pos_z" valueReference="73" description="Tracking error rho - rho_ref (eq. 17), before any impulse at this point, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="e_vel_x" valueReference="55" description="Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_vel_x" valueReference="74" description="Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="e_vel_y" valueReference="56" description="Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_vel_y" valueReference="75" description="Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="e_vel_z" valueReference="57" description="Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_vel_z" valueReference="76" description="Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_ref_x" valueReference="58" description="Reference relative position (eq. 12 or 14), Hill frame, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_ref_x" valueReference="77" description="Reference relative position (eq. 12 or 14), Hill frame, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_ref_y" valueReference="59" description="Reference relative position (eq. 12 or 14), Hill frame, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_ref_y" valueReference="78" description="Reference relative position (eq. 12 or 14), Hill frame, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_ref_z" valueReference="60" description="Reference relative position (eq. 12 or 14), Hill frame, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_ref_z" valueReference="79" description="Reference relative position (eq. 12 or 14), Hill frame, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_ref_x" valueReference="61" description="Reference relative velocity (eq. 13 or 15), Hill frame, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_ref_x" valueReference="80" description="Reference relative velocity (eq. 13 or 15), Hill frame, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_ref_y" valueReference="62" description="Reference relative velocity (eq. 13 or 15), Hill frame, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_ref_y" valueReference="81" description="Reference relative velocity (eq. 13 or 15), Hill frame, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_ref_z" valueReference="63" description="Reference relative velocity (eq. 13 or 15), Hill frame, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_ref_z" valueReference="82" description="Reference relative velocity (eq. 13 or 15), Hill frame, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="J_running" valueReference="64" description="Hybrid cost of eq. 18 accrued so far (trapezoid over communication points), without the terminal term" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="J_running" valueReference="83" description="Hybrid cost of eq. 18 accrued so far (trapezoid over communication points), without the terminal term" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <ScalarVariable name="J" valueReference="65" description="J_running plus the terminal term 1/2 e^T S e at this point (equals eq. 18 at t_f)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="J" valueReference="84" description="J_running plus the terminal term 1/2 e^T S e at this point (equals eq. 18 at t_f)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_a" valueReference="85" description="Mean-element error x = (z_d - z_c) - dz_r, semimajor axis (formulation 1, eq. 7)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_i" valueReference="86" description="Mean-element error, inclination (formulation 1)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_raan" valueReference="87" description="Mean-element error, RAAN (formulation 1)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_q1" valueReference="88" description="Mean-element error, q1 (formulation 1)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_q2" valueReference="89" description="Mean-element error, q2 (formulation 1)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_lambda" valueReference="90" description="Mean-element error, mean latitude (formulation 1)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="47" dependencies=""/>
-      <Unknown index="48" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="49" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="50" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="51" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="52" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="53" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="54" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="55" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="56" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="57" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="58" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="59" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="60" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="61" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="62" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="63" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="64" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="65" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
-      <Unknown index="66" dependencies="35 36 37 38 39 40 41 42 43 44 45 46"/>
+      <Unknown index="66" dependencies=""/>
+      <Unknown index="67" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="68" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="69" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="70" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="71" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="72" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="73" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="74" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="75" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="76" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="77" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="78" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="79" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="80" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="81" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="82" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="83" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="84" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="85" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="86" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="87" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="88" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="89" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="90" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="91" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="47"/>
-      <Unknown index="48"/>
-      <Unknown index="49"/>
-      <Unknown index="50"/>
-      <Unknown index="51"/>
-      <Unknown index="52"/>
-      <Unknown index="53"/>
-      <Unknown index="54"/>
-      <Unknown index="55"/>
-      <Unknown index="56"/>
-      <Unknown index="57"/>
-      <Unknown index="58"/>
-      <Unknown index="59"/>
-      <Unknown index="60"/>
-      <Unknown index="61"/>
-      <Unknown index="62"/>
-      <Unknown index="63"/>
-      <Unknown index="64"/>
-      <Unknown index="65"/>
       <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
+      <Unknown index="76"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
+      <Unknown index="83"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="86"/>
+      <Unknown index="87"/>
+      <Unknown index="88"/>
+      <Unknown index="89"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
