@@ -646,6 +646,9 @@ fn floquet(cli: &Cli, out: &Path, repeat: usize, h_floq: f64) -> Result<(), Stri
         times.sort_by(f64::total_cmp);
         let (t_min, t_med) = (times[0], times[times.len() / 2]);
         let started = Instant::now();
+        if std::env::var("ANALYSIS_DEBUG").is_ok() {
+            eprintln!("{:e}", lqr.monodromy(span, h_floq));
+        }
         let mult = lqr.floquet_multipliers(span, h_floq)?;
         let t_floq = started.elapsed().as_secs_f64();
         let g = g_matrix(&lqr, cli.h);

@@ -217,7 +217,7 @@ impl ControllerParams {
     /// Designs the law these parameters select (runs the Riccati pass or the Gramian + CARE).
     pub fn design(&self) -> Result<Law, String> {
         if self.formulation == 1 {
-            return self.design_mean_element().map(Law::MeanElement);
+            return self.design_mean_element().map(|m| Law::MeanElement(Box::new(m)));
         }
         Ok(Law::Cartesian(self.design_cartesian()))
     }
@@ -307,7 +307,7 @@ pub enum Law {
     /// Paper 2: Cartesian hybrid LQR.
     Cartesian(HybridLqr),
     /// Paper 1: mean-element asymptotic LQR on the controllable subspace.
-    MeanElement(MeanElementTracker),
+    MeanElement(Box<MeanElementTracker>),
 }
 
 /// Outputs at the current communication point, and the cost terms they imply.
