@@ -219,7 +219,7 @@ impl ControllerParams {
         if self.formulation == 1 {
             return self.design_mean_element().map(|m| Law::MeanElement(Box::new(m)));
         }
-        Ok(Law::Cartesian(self.design_cartesian()))
+        Ok(Law::Cartesian(Box::new(self.design_cartesian())))
     }
 
     /// Paper 1: the model about z̄_r = chief mean elements + δz̄_r, Gramian over the synodic period
@@ -305,7 +305,7 @@ pub fn gramian_weights(model: &CartesianModel, scale: [f64; 2], span: f64) -> (M
 /// The designed control law of one formulation.
 pub enum Law {
     /// Paper 2: Cartesian hybrid LQR.
-    Cartesian(HybridLqr),
+    Cartesian(Box<HybridLqr>),
     /// Paper 1: mean-element asymptotic LQR on the controllable subspace.
     MeanElement(Box<MeanElementTracker>),
 }
