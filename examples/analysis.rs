@@ -117,7 +117,8 @@ enum Cmd {
         /// Design repetitions for the timing.
         #[arg(long, default_value_t = 5)]
         repeat: usize,
-        /// RK4 step of the monodromy matrix [s] (default: --h).
+        /// RK4 step of the monodromy matrix [s] (default: min(--h, 2 / peak closed-loop rate), inside
+        /// RK4's stability interval).
         #[arg(long)]
         h_floquet: Option<f64>,
     },
@@ -216,7 +217,7 @@ fn main() {
         Cmd::Grid { out, na, ni } => grid(&cli, out, *na, *ni),
         Cmd::Interval { case, a, e, max_orbits, out } => interval(&cli, *case, *a, *e, *max_orbits, out),
         Cmd::Bhat { case, out, dt } => bhat(&cli, *case, out, *dt),
-        Cmd::Floquet { out, repeat, h_floquet } => floquet(&cli, out, *repeat, h_floquet.unwrap_or(cli.h)),
+        Cmd::Floquet { out, repeat, h_floquet } => floquet(&cli, out, *repeat, *h_floquet),
     };
     if let Err(e) = res {
         eprintln!("analysis: {e}");
@@ -261,6 +262,37 @@ fn gramian_eigen(
         vecs.set_column(k, &v);
     }
     (vals, vecs)
+}
+
+/// The Jacobi-integral direction: for a field co-rotating with the Earth the Lorentz force is
+/// normal to v_rel = v − ω_E × r, so C = −μ/(2a) − ω_E √(μ a (1 − e²)) cos i (energy in the
+/// Earth-fixed frame, mean a, e, i unchanged by J2) is constant whatever the charge; its gradient
+/// at the reference at t1, in the scaled coordinates (D⁻¹ ∇C), normalized, is the left null
+/// vector of the Gramian W(t1, 0).
+fn jacobi_nu0(model: &MeanElementModel, scaling: Scaling, t1: f64) -> Vector6<f64> {
+    let z = model.reference(t1);
+    let (mu, w) = (model.gravity.mu, OMEGA_E);
+    let (a, i, q1, q2) = (z[0], z[1], z[3], z[4]);
+    let eta2 = 1.0 - q1 * q1 - q2 * q2;
+    let h = (mu * a * eta2).sqrt();
+    let (si, ci) = i.sin_cos();
+    let grad = Vector6::new(
+        mu / (2.0 * a * a) - w * h * ci / (2.0 * a),
+        w * h * si,
+        0.0,
+        w * ci * h * q1 / eta2,
+        w * ci * h * q2 / eta2,
+        0.0,
+    );
+    let d = scaling.diagonal(model.z0[0]);
+    sign_normalized(grad.component_div(&d).normalize())
+}
+
+/// Angle between two directions [rad] (sign-insensitive).
+fn angle(u: &Vector6<f64>, v: &Vector6<f64>) -> f64 {
+    let (u, v) = (u.normalize(), v.normalize());
+    let c = u.dot(&v);
+    (u - v * c).norm().atan2(c.abs())
 }
 
 fn fmt_vec(v: &Vector6<f64>) -> String {
@@ -308,6 +340,7 @@ fn orbit(
     let wall = started.elapsed().as_secs_f64();
     let nu0 = vecs.column(0).into_owned();
     let ratio = vals[0] / vals[5];
+    let jac = jacobi_nu0(&model, cli.scaling.scaling(), span);
     println!("orbit: a = {:.3} km, i = {i} deg, e = {e}, Omega = q2 = lambda = 0", a / 1e3);
     println!("scaling: {}", cli.scaling.name());
     println!(
@@ -320,12 +353,15 @@ fn orbit(
     );
     println!("nu0: {}", fmt_vec(&nu0));
     println!("ratio smallest/largest eigenvalue: {ratio:.4e}");
+    println!("Jacobi-integral direction grad C at t1: {}", fmt_vec(&jac));
+    println!("angle(nu0, grad C) = {:.3e} rad", angle(&nu0, &jac));
     if let Some(path) = json_out {
         let j = json!({
             "a": a, "i_deg": i, "e": e, "scaling": cli.scaling.id(), "orbits": k, "synodic_orbits": syn,
             "span_s": span, "h": cli.h, "eigenvalues": vec_json(&vals), "nu0": vec_json(&nu0),
             "eigenvectors": (0..6).map(|c| vec_json(&vecs.column(c).into_owned())).collect::<Vec<_>>(),
-            "ratio": ratio, "wall_s": wall,
+            "ratio": ratio, "wall_s": wall, "jacobi_nu0": vec_json(&jac),
+            "angle_nu0_jacobi": angle(&nu0, &jac),
         });
         write(path, &serde_json::to_string_pretty(&j).unwrap())?;
     }
@@ -341,6 +377,8 @@ struct GridPoint {
     orbits: usize,
     nu0: Vector6<f64>,
     vals: Vector6<f64>,
+    /// Angle between ν0 and the Jacobi-integral direction [rad].
+    jac_angle: f64,
 }
 
 fn grid(cli: &Cli, out: &Path, na: usize, ni: usize) -> Result<(), String> {
@@ -357,21 +395,24 @@ fn grid(cli: &Cli, out: &Path, na: usize, ni: usize) -> Result<(), String> {
         for &a in &a_km {
             let model = orbit_model(a * 1e3, i, 0.001);
             let orbits = synodic(&model).min(GRID_MAX_ORBITS);
-            let (vals, vecs) =
-                gramian_eigen(&model, cli.scaling.scaling(), orbits as f64 * model.period(), cli.h);
-            pts.push(GridPoint { a_km: a, i_deg: i, orbits, nu0: vecs.column(0).into_owned(), vals });
+            let span = orbits as f64 * model.period();
+            let (vals, vecs) = gramian_eigen(&model, cli.scaling.scaling(), span, cli.h);
+            let nu0 = vecs.column(0).into_owned();
+            let jac_angle = angle(&nu0, &jacobi_nu0(&model, cli.scaling.scaling(), span));
+            pts.push(GridPoint { a_km: a, i_deg: i, orbits, nu0, vals, jac_angle });
             bar.inc(1);
         }
     }
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
     let mut csv = String::from(
-        "a_km,i_deg,orbits,nu0_a,nu0_i,nu0_Omega,nu0_q1,nu0_q2,nu0_lambda,lambda0,lambda5,eig_ratio\n",
+        "a_km,i_deg,orbits,nu0_a,nu0_i,nu0_Omega,nu0_q1,nu0_q2,nu0_lambda,lambda0,lambda5,eig_ratio,\
+         angle_nu0_jacobi\n",
     );
     for p in &pts {
         let n = &p.nu0;
         csv += &format!(
-            "{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            "{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
             p.a_km,
             p.i_deg,
             p.orbits,
@@ -383,7 +424,8 @@ fn grid(cli: &Cli, out: &Path, na: usize, ni: usize) -> Result<(), String> {
             n[5],
             p.vals[0],
             p.vals[5],
-            p.vals[0] / p.vals[5]
+            p.vals[0] / p.vals[5],
+            p.jac_angle
         );
     }
     let csv_path = out.join("grid.csv");
@@ -398,20 +440,21 @@ fn grid(cli: &Cli, out: &Path, na: usize, ni: usize) -> Result<(), String> {
     );
     println!("wall time {wall:.2} s ({:.1} ms per orbit)", 1e3 * wall / pts.len() as f64);
     println!(
-        "{:>9} {:>6} {:>4} {:>10} {:>10} {:>10} {:>10}",
-        "a_km", "i_deg", "k", "|nu0_a|", "|nu0_i|", "max_other", "ratio"
+        "{:>9} {:>6} {:>4} {:>10} {:>10} {:>10} {:>10} {:>10}",
+        "a_km", "i_deg", "k", "|nu0_a|", "|nu0_i|", "max_other", "ratio", "ang_gradC"
     );
     for p in &pts {
         let other = (2..6).map(|j| p.nu0[j].abs()).fold(0.0, f64::max);
         println!(
-            "{:>9.1} {:>6.1} {:>4} {:>10.4e} {:>10.4e} {:>10.3e} {:>10.3e}",
+            "{:>9.1} {:>6.1} {:>4} {:>10.4e} {:>10.4e} {:>10.3e} {:>10.3e} {:>10.2e}",
             p.a_km,
             p.i_deg,
             p.orbits,
             p.nu0[0].abs(),
             p.nu0[1].abs(),
             other,
-            p.vals[0] / p.vals[5]
+            p.vals[0] / p.vals[5],
+            p.jac_angle
         );
     }
     for (comp, name, log) in [(0usize, "a", false), (1, "i", true)] {
@@ -510,6 +553,24 @@ fn interval(cli: &Cli, case: Case, a: f64, e: f64, max_orbits: usize, out: &Path
             fmt_vec(&vecs.column(0).into_owned())
         );
     }
+    // How far each eigenvector moves: the largest angle to its value at the synodic interval.
+    let syn = synodic(&model).min(rows.len());
+    let reference = &rows[syn - 1].2;
+    let drift: Vec<f64> = (0..6)
+        .map(|c| {
+            let r = reference.column(c).into_owned();
+            rows.iter().map(|(_, _, v)| angle(&v.column(c).into_owned(), &r)).fold(0.0, f64::max)
+        })
+        .collect();
+    println!(
+        "largest angle of nu_k over 1..{max_orbits} orbits to nu_k at {syn} orbits [rad]: {}",
+        drift.iter().enumerate().map(|(k, x)| format!("nu{k} {x:.2e}")).collect::<Vec<_>>().join(", ")
+    );
+    let summary = json!({
+        "case": name, "a": a, "i_deg": case.i_deg(), "e": e, "scaling": cli.scaling.id(),
+        "synodic_orbits": syn, "max_angle_to_synodic": drift, "wall_s": wall,
+    });
+    write(&out.join(format!("interval_{name}.json")), &serde_json::to_string_pretty(&summary).unwrap())?;
     let path = out.join(format!("interval_{name}.png"));
     let root = BitMapBackend::new(&path, (1500, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
@@ -625,7 +686,22 @@ fn g_matrix(lqr: &AsymptoticLqr, h: f64) -> Matrix5 {
     g
 }
 
-fn floquet(cli: &Cli, out: &Path, repeat: usize, h_floq: f64) -> Result<(), String> {
+/// Peak and mean over the span of the closed loop's fast rate b̂_cᵀ P_ss b̂_c / R [1/s] (the
+/// nonzero eigenvalue of the rank-one feedback term), sampled every h.
+fn stiffness(lqr: &AsymptoticLqr, h: f64) -> (f64, f64) {
+    let n = (lqr.span / h).ceil().max(1.0) as usize;
+    let (mut peak, mut sum) = (0.0f64, 0.0);
+    for k in 0..=n {
+        let b = lqr.b_hat(lqr.span * k as f64 / n as f64);
+        let bc = b.fixed_rows::<5>(0).into_owned();
+        let rate = (bc.transpose() * lqr.p_ss * bc)[0] / lqr.r;
+        peak = peak.max(rate);
+        sum += rate;
+    }
+    (peak, sum / (n + 1) as f64)
+}
+
+fn floquet(cli: &Cli, out: &Path, repeat: usize, h_floquet: Option<f64>) -> Result<(), String> {
     mkdir(out)?;
     let mut cases = serde_json::Map::new();
     println!(
@@ -646,9 +722,8 @@ fn floquet(cli: &Cli, out: &Path, repeat: usize, h_floq: f64) -> Result<(), Stri
         times.sort_by(f64::total_cmp);
         let (t_min, t_med) = (times[0], times[times.len() / 2]);
         let started = Instant::now();
-        if std::env::var("ANALYSIS_DEBUG").is_ok() {
-            eprintln!("{:e}", lqr.monodromy(span, h_floq));
-        }
+        let (peak_rate, mean_rate) = stiffness(&lqr, cli.h);
+        let h_floq = h_floquet.unwrap_or(cli.h.min(2.0 / peak_rate));
         let mult = lqr.floquet_multipliers(span, h_floq)?;
         let t_floq = started.elapsed().as_secs_f64();
         let g = g_matrix(&lqr, cli.h);
@@ -677,6 +752,11 @@ fn floquet(cli: &Cli, out: &Path, repeat: usize, h_floq: f64) -> Result<(), Stri
         );
         println!("nu0: {}", fmt_vec(&nu0));
         println!("CARE residual: {res:.3e}");
+        println!(
+            "closed-loop fast rate b_cᵀ P b_c / R: peak {peak_rate:.3e} 1/s, mean {mean_rate:.3e} 1/s; \
+             monodromy RK4 step {h_floq:.4} s"
+        );
+        println!("1 - |mu_6| = {:.3e}", 1.0 - mult[5].norm());
         println!("{:>3} {:>12} {:>12} {:>12}", "k", "ours", "Table 2", "ours/paper");
         for (k, m) in mult.iter().enumerate() {
             println!(
@@ -717,6 +797,9 @@ fn floquet(cli: &Cli, out: &Path, repeat: usize, h_floq: f64) -> Result<(), Stri
                 "table2": pc.table2.to_vec(),
                 "design_time_s": {"min": t_min, "median": t_med, "runs": times.len()},
                 "floquet_time_s": t_floq,
+                "floquet_step_s": h_floq,
+                "peak_rate": peak_rate,
+                "mean_rate": mean_rate,
             }),
         );
     }

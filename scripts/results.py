@@ -28,6 +28,9 @@ SCENARIOS = [
     "paper2_sec44_hybrid20_gramian",
     "paper1_equatorial_asymptotic_lqr",
     "paper1_polar_asymptotic_lqr",
+    "paper1_fig7_polar_impulsive_rk1e6",
+    "paper1_fig7_polar_impulsive_rk1e8",
+    "paper1_fig7_polar_impulsive_rk1e10",
 ]
 
 MEASURES = [

@@ -145,3 +145,24 @@ fn paper1_asymptotic_lqr_stays_bounded_for_thirty_orbits() {
         assert!(m.max_charge > 1e-5 && m.max_charge < 1e-3, "{name}: max charge {:e}", m.max_charge);
     }
 }
+
+/// Paper 1, Fig. 7: the continuous/impulsive law fires four impulses per orbit, and a larger
+/// impulse penalty R_k buys less thruster Δv (monotonically), while the loop stays bounded.
+#[test]
+fn paper1_impulsive_law_uses_less_dv_with_larger_penalty() {
+    let dv: Vec<f64> = ["1e6", "1e8", "1e10"]
+        .iter()
+        .map(|rk| {
+            let sc = scenario(&format!("paper1_fig7_polar_impulsive_rk{rk}"));
+            let m = run(&sc, sc.comm_step).metrics.expect("closed loop");
+            eprintln!(
+                "R_k = {rk}: {:.3e} m/s per orbit, max |e_H| {:.2} m",
+                m.dv_per_orbit, m.max_position_norm
+            );
+            assert_eq!(m.impulses, 60);
+            assert!(m.max_position_norm < 100.0);
+            m.dv_per_orbit
+        })
+        .collect();
+    assert!(dv[0] > dv[1] && dv[1] > dv[2] && dv[2] > 0.0, "{dv:?}");
+}

@@ -151,8 +151,91 @@ pub struct MeanElementTracker {
     pub gravity: crate::astro::constants::GravityParams,
     /// Reference differential mean elements δz̄_r.
     pub dz_r: Vector6<f64>,
-    /// The designed controller.
-    pub lqr: AsymptoticLqr,
+}
+
+/// Paper 1 eq. 22–23 (the continuous/impulsive law of its Ref. 13): the full mean-element state,
+/// a hybrid Riccati solution with the Lorentz input B̃(t) and impulses through Gauss's
+/// equations, B_k = B(z̄_r(t_k)) (eq. 5); Q_k = 0 and S = 0 (the paper states neither).
+pub struct MeanElementHybrid {
+    /// The linear model.
+    pub model: MeanElementModel,
+    /// x_s = D x.
+    pub d: Vector6<f64>,
+    /// Continuous input weight R.
+    pub r: f64,
+    /// Impulse input weight R_k (R_k = r_k·1).
+    pub r_k: f64,
+    /// Impulse times, sorted.
+    pub impulses: Vec<f64>,
+    /// Horizon [s].
+    pub t_f: f64,
+    /// Stored P(t) in the scaled coordinates.
+    pub riccati: super::riccati::HybridRiccati,
+}
+
+impl MeanElementHybrid {
+    /// Designs the law: Q = q·1 on the scaled state, R = r, R_k = r_k·1.
+    #[allow(clippy::too_many_arguments)]
+    pub fn design(
+        model: MeanElementModel,
+        scaling: Scaling,
+        q: f64,
+        r: f64,
+        r_k: f64,
+        impulses: Vec<f64>,
+        t_f: f64,
+        grid: super::hybrid_lqr::RiccatiGrid,
+    ) -> Self {
+        let d = scaling.diagonal(model.z0[0]);
+        let dm = Matrix6::from_diagonal(&d);
+        let dinv = Matrix6::from_diagonal(&d.map(|x| 1.0 / x));
+        let b = |t: f64| dm * model.b_tilde(t);
+        let cont = super::riccati::ContinuousProblem {
+            a: dm * model.a_tilde() * dinv,
+            b: &b,
+            q: Matrix6::identity() * q,
+            r,
+        };
+        let me = Self { model, d, r, r_k, impulses, t_f, riccati: super::riccati::HybridRiccati::empty() };
+        let riccati = super::riccati::HybridRiccati::solve(
+            &cont,
+            &|t| me.impulse_problem(t),
+            &Matrix6::zeros(),
+            &me.impulses,
+            t_f,
+            grid.step,
+            grid.store_every,
+        );
+        Self { riccati, ..me }
+    }
+
+    /// The impulse problem at t_k: x_s⁺ = x_s⁻ + D B(z̄_r(t_k)) ν.
+    fn impulse_problem(&self, t: f64) -> super::riccati::ImpulseProblem {
+        let b = Matrix6::from_diagonal(&self.d)
+            * super::mean_element_model::gauss(self.model.gravity.mu, &self.model.reference(t));
+        super::riccati::ImpulseProblem { b, q: Matrix6::zeros(), r: nalgebra::Matrix3::identity() * self.r_k }
+    }
+
+    /// u = −R⁻¹ B̃ᵀ(t) P(t) x (eq. 22), with P(t⁺) at an impulse time.
+    pub fn charge(&self, t: f64, x: &Vector6<f64>) -> f64 {
+        let b = Matrix6::from_diagonal(&self.d) * self.model.b_tilde(t);
+        -(b.transpose() * self.riccati.p(t, super::riccati::Side::After) * x.component_mul(&self.d))[0]
+            / self.r
+    }
+
+    /// ν_k = −R_k⁻¹ B_kᵀ [P(t_k⁻) − Q_k] x(t_k⁻) (eq. 23) in LVLH [m/s], and x(t_k⁺).
+    pub fn impulse(&self, t_k: f64, x_minus: &Vector6<f64>) -> (nalgebra::Vector3<f64>, Vector6<f64>) {
+        let imp = self.impulse_problem(t_k);
+        let p_plus = self.riccati.p(t_k, super::riccati::Side::After);
+        let nu = imp.impulse(&p_plus, &x_minus.component_mul(&self.d));
+        let b = super::mean_element_model::gauss(self.model.gravity.mu, &self.model.reference(t_k));
+        (nu, x_minus + b * nu)
+    }
+
+    /// Scaled state cost density x_sᵀ x_s (times q gives xᵀQx).
+    pub fn scaled_norm2(&self, x: &Vector6<f64>) -> f64 {
+        x.component_mul(&self.d).norm_squared()
+    }
 }
 
 /// Wraps an angle difference into (−π, π].

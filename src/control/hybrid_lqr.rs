@@ -103,7 +103,7 @@ impl HybridLqr {
         let cont = ContinuousProblem { a: model.a_ct(), b: &b, q: weights.q_ct, r: weights.r_ct };
         let riccati = HybridRiccati::solve(
             &cont,
-            &weights.impulse_problem(),
+            &|_| weights.impulse_problem(),
             &weights.s,
             &impulses,
             t_f,

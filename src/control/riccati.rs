@@ -114,13 +114,14 @@ pub struct HybridRiccati {
 }
 
 impl HybridRiccati {
-    /// Solves eq. 19a backward from P(t_f) = S with RK4 of maximum step `h`, applying eq. 19b at
+    /// Solves eq. 19a backward from P(t_f) = S with RK4 of maximum step `h`, applying eq. 19b (with
+    /// the impulse problem `imp(t_k)`, whose B_ds may vary with t_k) at
     /// each impulse time in (0, t_f) ∪ {0}, and stores every `store_every`-th node (the Hermite
     /// interpolation error, (λh)⁴/384, is far below RK4's, so the storage grid can be coarser).
     /// `impulses` must be sorted.
     pub fn solve(
         cont: &ContinuousProblem,
-        imp: &ImpulseProblem,
+        imp: &dyn Fn(f64) -> ImpulseProblem,
         s: &Matrix6<f64>,
         impulses: &[f64],
         t_f: f64,
@@ -157,12 +158,17 @@ impl HybridRiccati {
             }
             segments.push(Segment { t0: ta, h: hs, p: nodes, p_dot: rates });
             if ta > 0.0 {
-                p = imp.jump(&p);
+                p = imp(ta).jump(&p);
             }
         }
         segments.reverse();
-        let p0_minus = impulses.contains(&0.0).then(|| pack(&imp.jump(&p)));
+        let p0_minus = impulses.contains(&0.0).then(|| pack(&imp(0.0).jump(&p)));
         HybridRiccati { segments, p0_minus, t_f }
+    }
+
+    /// A placeholder with no solution (filled by [`HybridRiccati::solve`]).
+    pub fn empty() -> Self {
+        HybridRiccati { segments: vec![], p0_minus: None, t_f: 0.0 }
     }
 
     /// P at time t (cubic Hermite between nodes); at an impulse time, `side` picks P(t⁻) or P(t⁺).

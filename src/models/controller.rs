@@ -5,7 +5,7 @@ use super::plant::ChiefOrbit;
 use crate::analysis::gramian;
 use crate::astro::constants::{GravityParams, MU_EARTH, R_EARTH};
 use crate::astro::magnetic_field::DipoleParams;
-use crate::control::asymptotic_lqr::{AsymptoticLqr, MeanElementTracker, Scaling};
+use crate::control::asymptotic_lqr::{AsymptoticLqr, MeanElementHybrid, MeanElementTracker, Scaling};
 use crate::control::hybrid_lqr::{
     Eq16Reading, HybridLqr, Measurement, Reference, RiccatiGrid, Weights, impulse_times,
 };
@@ -69,6 +69,8 @@ pub struct ControllerParams {
     pub me_scaling: i64,
     /// Gramian and averaging interval in orbits (0: the synodic period).
     pub me_gramian_orbits: f64,
+    /// Impulse input weight R_k = me_R_k·1 (formulation 1 with impulses, eq. 23).
+    pub me_r_k: f64,
     /// Store P every this many RK4 steps.
     pub riccati_store_every: i64,
 }
@@ -101,6 +103,7 @@ impl Default for ControllerParams {
             me_weights: [5e7, 1e3],
             me_scaling: 0,
             me_gramian_orbits: 0.0,
+            me_r_k: 1e8,
             riccati_store_every: 10,
         }
     }
@@ -165,8 +168,11 @@ impl ControllerParams {
                     "chief_i = {i} deg with formulation = 1: Gauss's equations (paper 1 eq. 5) are singular at i = 0 and 180 deg; use i >= 0.1 deg (the paper's near-equatorial case is 1 deg)"
                 ));
             }
-            if self.impulses_per_orbit != 0 {
-                return Err("impulses_per_orbit > 0 with formulation = 1: the impulsive law of paper 1 eq. 22-23 is not implemented; use 0".into());
+            if self.impulses_per_orbit > 0 && (self.me_r_k.is_nan() || self.me_r_k <= 0.0) {
+                return Err(format!("me_R_k = {} must be positive", self.me_r_k));
+            }
+            if !(0..=1000).contains(&self.impulses_per_orbit) {
+                return Err(format!("impulses_per_orbit = {} must lie in 0..=1000", self.impulses_per_orbit));
             }
             return Ok(());
         }
@@ -224,7 +230,7 @@ impl ControllerParams {
 
     /// Paper 1: the model about z̄_r = chief mean elements + δz̄_r, Gramian over the synodic period
     /// (or `me_gramian_orbits`), asymptotic LQR with Q = me_Q·1, R = me_R.
-    pub fn design_mean_element(&self) -> Result<MeanElementTracker, String> {
+    pub fn design_mean_element(&self) -> Result<MeanLaw, String> {
         let z0 = self.chief.nonsingular() + self.dz_r;
         let model = MeanElementModel::new(self.gravity, self.field, z0);
         let orbits = if self.me_gramian_orbits > 0.0 {
@@ -233,6 +239,17 @@ impl ControllerParams {
             synodic_orbits(model.period(), self.field.omega_e, 0.05) as f64
         };
         let scaling = if self.me_scaling == 0 { Scaling::RelativeA } else { Scaling::Si };
+        let tracker = MeanElementTracker { gravity: self.gravity, dz_r: self.dz_r };
+        if self.impulses_per_orbit > 0 {
+            let t_f = self.horizon_orbits * model.period();
+            let impulses =
+                impulse_times(self.impulses_per_orbit as usize, self.first_impulse, model.period(), t_f);
+            let grid =
+                RiccatiGrid { step: self.riccati_step, store_every: self.riccati_store_every as usize };
+            let [q, r] = self.me_weights;
+            let h = MeanElementHybrid::design(model, scaling, q, r, self.me_r_k, impulses, t_f, grid);
+            return Ok(MeanLaw { tracker, kind: MeanKind::Hybrid(h) });
+        }
         let lqr = AsymptoticLqr::design(
             model,
             scaling,
@@ -242,7 +259,7 @@ impl ControllerParams {
             10.0,
         )
         .map_err(|e| format!("mean-element design (me_Q, me_R, me_scaling): {e}"))?;
-        Ok(MeanElementTracker { gravity: self.gravity, dz_r: self.dz_r, lqr })
+        Ok(MeanLaw { tracker, kind: MeanKind::Asymptotic(lqr) })
     }
 
     /// Paper 2: the Cartesian hybrid LQR.
@@ -306,8 +323,43 @@ pub fn gramian_weights(model: &CartesianModel, scale: [f64; 2], span: f64) -> (M
 pub enum Law {
     /// Paper 2: Cartesian hybrid LQR.
     Cartesian(Box<HybridLqr>),
-    /// Paper 1: mean-element asymptotic LQR on the controllable subspace.
-    MeanElement(Box<MeanElementTracker>),
+    /// Paper 1: mean-element laws.
+    MeanElement(Box<MeanLaw>),
+}
+
+/// A paper 1 law: the error and reference from the measured states, and the feedback.
+pub struct MeanLaw {
+    /// Mean-element error and reference position.
+    pub tracker: MeanElementTracker,
+    /// The feedback.
+    pub kind: MeanKind,
+}
+
+/// The two paper 1 feedbacks.
+pub enum MeanKind {
+    /// Asymptotic LQR on the controllable subspace (eq. 19–21), Lorentz only.
+    Asymptotic(AsymptoticLqr),
+    /// Continuous/impulsive law on the full state (eq. 22–23).
+    Hybrid(MeanElementHybrid),
+}
+
+impl MeanKind {
+    fn impulses(&self) -> &[f64] {
+        match self {
+            MeanKind::Asymptotic(_) => &[],
+            MeanKind::Hybrid(h) => &h.impulses,
+        }
+    }
+}
+
+impl Law {
+    /// Impulse times of the law (empty for Lorentz-only laws).
+    pub fn impulses(&self) -> &[f64] {
+        match self {
+            Law::Cartesian(l) => &l.impulses,
+            Law::MeanElement(m) => m.kind.impulses(),
+        }
+    }
 }
 
 /// Outputs at the current communication point, and the cost terms they imply.
@@ -396,26 +448,45 @@ impl ControllerModel {
         }
     }
 
-    /// The mean-element law's command (paper 1, eq. 7, 19).
-    fn mean_element(&self, me: &MeanElementTracker) -> Command {
+    /// The mean-element laws' command (paper 1, eq. 7, 19, 22–23).
+    fn mean_element(&self, law: &MeanLaw) -> Command {
         let (r_c, v_c) = (&self.m.r_c, &self.m.v_c);
-        let x = me.error((r_c, v_c), (&self.deputy.0, &self.deputy.1));
-        let (rho_ref, rho_dot_ref) = me.reference_hill(r_c, v_c);
+        let x = law.tracker.error((r_c, v_c), (&self.deputy.0, &self.deputy.1));
+        let (rho_ref, rho_dot_ref) = law.tracker.reference_hill(r_c, v_c);
         let e = HybridLqr::error(&self.m, &(rho_ref, rho_dot_ref));
-        let q_m = me.lqr.charge(self.t, &x);
-        let xh = me.lqr.x_hat_c(&x);
-        let state = self.p.me_weights[0] * xh.norm_squared();
-        Command {
+        let q = self.p.me_weights[0];
+        let base = Command {
             e_minus: e,
             x,
             rho_ref,
             rho_dot_ref,
-            q_m,
             next_impulse: self.p.horizon_orbits * self.p.period(),
             valid: true,
-            state_cost: [state, state],
-            input_cost: me.lqr.r * q_m * q_m,
             ..Default::default()
+        };
+        match &law.kind {
+            MeanKind::Asymptotic(lqr) => {
+                let q_m = lqr.charge(self.t, &x);
+                let state = q * lqr.x_hat_c(&x).norm_squared();
+                Command { q_m, state_cost: [state, state], input_cost: lqr.r * q_m * q_m, ..base }
+            }
+            MeanKind::Hybrid(h) => {
+                let t = self.t;
+                let pending = self.fired < h.impulses.len() && t >= h.impulses[self.fired] - 1e-6;
+                let (dv, x_plus) =
+                    if pending { h.impulse(h.impulses[self.fired], &x) } else { (Vector3::zeros(), x) };
+                let q_m = h.charge(t, &x_plus);
+                Command {
+                    q_m,
+                    dv,
+                    pending,
+                    next_impulse: h.impulses.get(self.fired + pending as usize).copied().unwrap_or(h.t_f),
+                    state_cost: [q * h.scaled_norm2(&x), q * h.scaled_norm2(&x_plus)],
+                    input_cost: h.r * q_m * q_m,
+                    impulse_cost: h.r_k * dv.norm_squared(),
+                    ..base
+                }
+            }
         }
     }
 }
@@ -469,6 +540,7 @@ fn table() -> Vec<Variable<ControllerModel>> {
         .real_param("me_Q", "1", "State weight Q = me_Q 1 on the controllable coordinates (formulation 1, eq. 20)", None, None, |m, _| m.p.me_weights[0], |m, _, v| m.p.me_weights[0] = v)
         .real_param("me_R", "1", "Input weight R (formulation 1, eq. 19-21)", None, None, |m, _| m.p.me_weights[1], |m, _, v| m.p.me_weights[1] = v)
         .integer("me_scaling", "State scaling of the Gramian (formulation 1): 0 = delta a / a, 1 = SI (delta a in m)", Parameter, Some(0), Some(1), |m| m.p.me_scaling, Some(|m, v| m.p.me_scaling = v))
+        .real_param("me_R_k", "1", "Impulse weight R_k = me_R_k 1 of the continuous/impulsive law (formulation 1 with impulses, eq. 22-23)", None, None, |m, _| m.p.me_r_k, |m, _, v| m.p.me_r_k = v)
         .real_param("me_gramian_orbits", "1", "Gramian and averaging interval in orbits (formulation 1; 0 = the synodic period)", None, None, |m, _| m.p.me_gramian_orbits, |m, _, v| m.p.me_gramian_orbits = v)
         .real_vec3("rho", "m", "Measured deputy position relative to the chief, Hill frame", Input, false, |m, k| m.m.rho[k], Some(|m, k, v| m.m.rho[k] = v))
         .real_vec3("rhodot", "m/s", "Measured deputy velocity relative to the chief, Hill frame", Input, false, |m, k| m.m.rho_dot[k], Some(|m, k, v| m.m.rho_dot[k] = v))
@@ -525,10 +597,7 @@ impl Model for ControllerModel {
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
         self.p.validate()?;
         let law = self.p.design()?;
-        self.fired = match &law {
-            Law::Cartesian(l) => l.impulses.partition_point(|&tk| tk < start_time - 1e-6),
-            Law::MeanElement(_) => 0,
-        };
+        self.fired = law.impulses().partition_point(|&tk| tk < start_time - 1e-6);
         self.law = Some(law);
         self.t = start_time;
         self.cost_continuous = 0.0;
@@ -548,10 +617,8 @@ impl Model for ControllerModel {
         };
         if !(self.m.r_c.norm() > 1.0 && h > 0.0 && h.is_finite() && deputy_ok) {
             // No measurement yet: command nothing, keep any due impulse pending.
-            let next = match law {
-                Law::Cartesian(l) => l.impulses.get(self.fired).copied().unwrap_or(l.t_f),
-                Law::MeanElement(_) => self.p.horizon_orbits * self.p.period(),
-            };
+            let next =
+                law.impulses().get(self.fired).copied().unwrap_or(self.p.horizon_orbits * self.p.period());
             self.cmd = Command { next_impulse: next, ..Default::default() };
             return;
         }
@@ -562,10 +629,7 @@ impl Model for ControllerModel {
     }
 
     fn next_event_time(&self) -> Option<f64> {
-        match &self.law {
-            Some(Law::Cartesian(l)) => l.impulses.get(self.fired + self.cmd.pending as usize).copied(),
-            _ => None,
-        }
+        self.law.as_ref().and_then(|l| l.impulses().get(self.fired + self.cmd.pending as usize).copied())
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
@@ -604,10 +668,7 @@ impl Model for ControllerModel {
         let (cc, ci, ph) = (r.f64()?, r.f64()?, r.f64()?);
         // The Riccati solution is a function of the parameters: redo it rather than store it.
         self.law = if designed { Some(self.p.design()?) } else { None };
-        let n = match &self.law {
-            Some(Law::Cartesian(l)) => l.impulses.len(),
-            _ => 0,
-        };
+        let n = self.law.as_ref().map_or(0, |l| l.impulses().len());
         if fired < 0 || fired as usize > n {
             return Err(format!("FMU state: {fired} impulses fired, the schedule has {n}"));
         }

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HybridLqrController" guid="{902cb780-fb08-66cc-0462-bf2a8f46e81d}" description="Cartesian hybrid LQR (Vatankhahghadim &amp; Damaren 2017): specific-charge command (Lorentz force) and impulsive thrusts tracking a circular or elliptic PCO" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HybridLqrController" guid="{40d72828-a0b0-7811-de11-6f090bdc3cf6}" description="Cartesian hybrid LQR (Vatankhahghadim &amp; Damaren 2017): specific-charge command (Lorentz force) and impulsive thrusts tracking a circular or elliptic PCO" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HybridLqrController" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -160,173 +160,175 @@
     <ScalarVariable name="me_scaling" valueReference="45" description="State scaling of the Gramian (formulation 1): 0 = delta a / a, 1 = SI (delta a in m)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="me_gramian_orbits" valueReference="46" description="Gramian and averaging interval in orbits (formulation 1; 0 = the synodic period)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="me_R_k" valueReference="46" description="Impulse weight R_k = me_R_k 1 of the continuous/impulsive law (formulation 1 with impulses, eq. 22-23)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="100000000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="me_gramian_orbits" valueReference="47" description="Gramian and averaging interval in orbits (formulation 1; 0 = the synodic period)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_x" valueReference="47" description="Measured deputy position relative to the chief, Hill frame, x component" causality="input" variability="continuous">
+    <ScalarVariable name="rho_x" valueReference="48" description="Measured deputy position relative to the chief, Hill frame, x component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_y" valueReference="48" description="Measured deputy position relative to the chief, Hill frame, y component" causality="input" variability="continuous">
+    <ScalarVariable name="rho_y" valueReference="49" description="Measured deputy position relative to the chief, Hill frame, y component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_z" valueReference="49" description="Measured deputy position relative to the chief, Hill frame, z component" causality="input" variability="continuous">
+    <ScalarVariable name="rho_z" valueReference="50" description="Measured deputy position relative to the chief, Hill frame, z component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_x" valueReference="50" description="Measured deputy velocity relative to the chief, Hill frame, x component" causality="input" variability="continuous">
+    <ScalarVariable name="rhodot_x" valueReference="51" description="Measured deputy velocity relative to the chief, Hill frame, x component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_y" valueReference="51" description="Measured deputy velocity relative to the chief, Hill frame, y component" causality="input" variability="continuous">
+    <ScalarVariable name="rhodot_y" valueReference="52" description="Measured deputy velocity relative to the chief, Hill frame, y component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_z" valueReference="52" description="Measured deputy velocity relative to the chief, Hill frame, z component" causality="input" variability="continuous">
+    <ScalarVariable name="rhodot_z" valueReference="53" description="Measured deputy velocity relative to the chief, Hill frame, z component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="r_c_x" valueReference="53" description="Measured chief position, ECI, x component" causality="input" variability="continuous">
+    <ScalarVariable name="r_c_x" valueReference="54" description="Measured chief position, ECI, x component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="r_c_y" valueReference="54" description="Measured chief position, ECI, y component" causality="input" variability="continuous">
+    <ScalarVariable name="r_c_y" valueReference="55" description="Measured chief position, ECI, y component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="r_c_z" valueReference="55" description="Measured chief position, ECI, z component" causality="input" variability="continuous">
+    <ScalarVariable name="r_c_z" valueReference="56" description="Measured chief position, ECI, z component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="v_c_x" valueReference="56" description="Measured chief velocity, ECI, x component" causality="input" variability="continuous">
+    <ScalarVariable name="v_c_x" valueReference="57" description="Measured chief velocity, ECI, x component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="v_c_y" valueReference="57" description="Measured chief velocity, ECI, y component" causality="input" variability="continuous">
+    <ScalarVariable name="v_c_y" valueReference="58" description="Measured chief velocity, ECI, y component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="v_c_z" valueReference="58" description="Measured chief velocity, ECI, z component" causality="input" variability="continuous">
+    <ScalarVariable name="v_c_z" valueReference="59" description="Measured chief velocity, ECI, z component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="r_d_x" valueReference="59" description="Measured deputy position, ECI (used by formulation 1), x component" causality="input" variability="continuous">
+    <ScalarVariable name="r_d_x" valueReference="60" description="Measured deputy position, ECI (used by formulation 1), x component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="r_d_y" valueReference="60" description="Measured deputy position, ECI (used by formulation 1), y component" causality="input" variability="continuous">
+    <ScalarVariable name="r_d_y" valueReference="61" description="Measured deputy position, ECI (used by formulation 1), y component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="r_d_z" valueReference="61" description="Measured deputy position, ECI (used by formulation 1), z component" causality="input" variability="continuous">
+    <ScalarVariable name="r_d_z" valueReference="62" description="Measured deputy position, ECI (used by formulation 1), z component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="v_d_x" valueReference="62" description="Measured deputy velocity, ECI (used by formulation 1), x component" causality="input" variability="continuous">
+    <ScalarVariable name="v_d_x" valueReference="63" description="Measured deputy velocity, ECI (used by formulation 1), x component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="v_d_y" valueReference="63" description="Measured deputy velocity, ECI (used by formulation 1), y component" causality="input" variability="continuous">
+    <ScalarVariable name="v_d_y" valueReference="64" description="Measured deputy velocity, ECI (used by formulation 1), y component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="v_d_z" valueReference="64" description="Measured deputy velocity, ECI (used by formulation 1), z component" causality="input" variability="continuous">
+    <ScalarVariable name="v_d_z" valueReference="65" description="Measured deputy velocity, ECI (used by formulation 1), z component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="next_impulse_time" valueReference="65" description="Time of the next impulse after this point (the horizon end when none is left)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="next_impulse_time" valueReference="66" description="Time of the next impulse after this point (the horizon end when none is left)" causality="output" variability="discrete" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
-    <ScalarVariable name="q_m" valueReference="66" description="Commanded specific charge (eq. 20a), with P(t+) and the post-impulse error at an impulse time" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="q_m" valueReference="67" description="Commanded specific charge (eq. 20a), with P(t+) and the post-impulse error at an impulse time" causality="output" variability="continuous" initial="calculated">
       <Real unit="C/kg"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_x" valueReference="67" description="Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse, x component" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="dv_x" valueReference="68" description="Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse, x component" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_y" valueReference="68" description="Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse, y component" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="dv_y" valueReference="69" description="Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse, y component" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_z" valueReference="69" description="Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse, z component" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="dv_z" valueReference="70" description="Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse, z component" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="impulse_count" valueReference="70" description="Number of impulses commanded so far, including one at this point (wire to the plant's impulse_count)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="impulse_count" valueReference="71" description="Number of impulses commanded so far, including one at this point (wire to the plant's impulse_count)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <ScalarVariable name="e_pos_x" valueReference="71" description="Tracking error rho - rho_ref (eq. 17), before any impulse at this point, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_pos_x" valueReference="72" description="Tracking error rho - rho_ref (eq. 17), before any impulse at this point, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="e_pos_y" valueReference="72" description="Tracking error rho - rho_ref (eq. 17), before any impulse at this point, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_pos_y" valueReference="73" description="Tracking error rho - rho_ref (eq. 17), before any impulse at this point, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="e_pos_z" valueReference="73" description="Tracking error rho - rho_ref (eq. 17), before any impulse at this point, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_pos_z" valueReference="74" description="Tracking error rho - rho_ref (eq. 17), before any impulse at this point, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="e_vel_x" valueReference="74" description="Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_vel_x" valueReference="75" description="Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="e_vel_y" valueReference="75" description="Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_vel_y" valueReference="76" description="Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="e_vel_z" valueReference="76" description="Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_vel_z" valueReference="77" description="Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_ref_x" valueReference="77" description="Reference relative position (eq. 12 or 14), Hill frame, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_ref_x" valueReference="78" description="Reference relative position (eq. 12 or 14), Hill frame, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_ref_y" valueReference="78" description="Reference relative position (eq. 12 or 14), Hill frame, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_ref_y" valueReference="79" description="Reference relative position (eq. 12 or 14), Hill frame, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_ref_z" valueReference="79" description="Reference relative position (eq. 12 or 14), Hill frame, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_ref_z" valueReference="80" description="Reference relative position (eq. 12 or 14), Hill frame, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_ref_x" valueReference="80" description="Reference relative velocity (eq. 13 or 15), Hill frame, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_ref_x" valueReference="81" description="Reference relative velocity (eq. 13 or 15), Hill frame, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_ref_y" valueReference="81" description="Reference relative velocity (eq. 13 or 15), Hill frame, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_ref_y" valueReference="82" description="Reference relative velocity (eq. 13 or 15), Hill frame, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_ref_z" valueReference="82" description="Reference relative velocity (eq. 13 or 15), Hill frame, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_ref_z" valueReference="83" description="Reference relative velocity (eq. 13 or 15), Hill frame, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="J_running" valueReference="83" description="Hybrid cost of eq. 18 accrued so far (trapezoid over communication points), without the terminal term" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="J_running" valueReference="84" description="Hybrid cost of eq. 18 accrued so far (trapezoid over communication points), without the terminal term" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <ScalarVariable name="J" valueReference="84" description="J_running plus the terminal term 1/2 e^T S e at this point (equals eq. 18 at t_f)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="J" valueReference="85" description="J_running plus the terminal term 1/2 e^T S e at this point (equals eq. 18 at t_f)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <ScalarVariable name="x_a" valueReference="85" description="Mean-element error x = (z_d - z_c) - dz_r, semimajor axis (formulation 1, eq. 7)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_a" valueReference="86" description="Mean-element error x = (z_d - z_c) - dz_r, semimajor axis (formulation 1, eq. 7)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="x_i" valueReference="86" description="Mean-element error, inclination (formulation 1)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_i" valueReference="87" description="Mean-element error, inclination (formulation 1)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
-    <ScalarVariable name="x_raan" valueReference="87" description="Mean-element error, RAAN (formulation 1)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_raan" valueReference="88" description="Mean-element error, RAAN (formulation 1)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
-    <ScalarVariable name="x_q1" valueReference="88" description="Mean-element error, q1 (formulation 1)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_q1" valueReference="89" description="Mean-element error, q1 (formulation 1)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <ScalarVariable name="x_q2" valueReference="89" description="Mean-element error, q2 (formulation 1)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_q2" valueReference="90" description="Mean-element error, q2 (formulation 1)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <ScalarVariable name="x_lambda" valueReference="90" description="Mean-element error, mean latitude (formulation 1)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_lambda" valueReference="91" description="Mean-element error, mean latitude (formulation 1)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="66" dependencies=""/>
-      <Unknown index="67" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="68" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="69" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="70" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="71" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="72" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="73" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="74" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="75" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="76" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="77" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="78" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="79" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="80" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="81" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="82" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="83" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="84" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="85" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="86" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="87" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="88" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="89" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="90" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
-      <Unknown index="91" dependencies="48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65"/>
+      <Unknown index="67" dependencies=""/>
+      <Unknown index="68" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="69" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="70" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="71" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="72" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="73" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="74" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="75" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="76" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="77" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="78" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="79" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="80" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="81" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="82" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="83" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="84" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="85" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="86" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="87" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="88" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="89" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="90" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="91" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
+      <Unknown index="92" dependencies="49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="66"/>
       <Unknown index="67"/>
       <Unknown index="68"/>
       <Unknown index="69"/>
@@ -352,6 +354,7 @@
       <Unknown index="89"/>
       <Unknown index="90"/>
       <Unknown index="91"/>
+      <Unknown index="92"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
