@@ -259,7 +259,7 @@ impl ControllerParams {
             10.0,
         )
         .map_err(|e| format!("mean-element design (me_Q, me_R, me_scaling): {e}"))?;
-        Ok(MeanLaw { tracker, kind: MeanKind::Asymptotic(lqr) })
+        Ok(MeanLaw { tracker, kind: MeanKind::Asymptotic(Box::new(lqr)) })
     }
 
     /// Paper 2: the Cartesian hybrid LQR.
@@ -338,7 +338,7 @@ pub struct MeanLaw {
 /// The two paper 1 feedbacks.
 pub enum MeanKind {
     /// Asymptotic LQR on the controllable subspace (eq. 19–21), Lorentz only.
-    Asymptotic(AsymptoticLqr),
+    Asymptotic(Box<AsymptoticLqr>),
     /// Continuous/impulsive law on the full state (eq. 22–23).
     Hybrid(MeanElementHybrid),
 }
