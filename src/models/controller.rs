@@ -259,7 +259,7 @@ impl ControllerParams {
             10.0,
         )
         .map_err(|e| format!("mean-element design (me_Q, me_R, me_scaling): {e}"))?;
-        Ok(MeanLaw { tracker, kind: MeanKind::Asymptotic(Box::new(lqr)) })
+        Ok(MeanLaw { tracker, kind: MeanKind::Asymptotic(lqr) })
     }
 
     /// Paper 2: the Cartesian hybrid LQR.
@@ -336,9 +336,10 @@ pub struct MeanLaw {
 }
 
 /// The two paper 1 feedbacks.
+#[allow(clippy::large_enum_variant)] // held once per instance, behind the Box of `Law`
 pub enum MeanKind {
     /// Asymptotic LQR on the controllable subspace (eq. 19–21), Lorentz only.
-    Asymptotic(Box<AsymptoticLqr>),
+    Asymptotic(AsymptoticLqr),
     /// Continuous/impulsive law on the full state (eq. 22–23).
     Hybrid(MeanElementHybrid),
 }
