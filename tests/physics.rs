@@ -66,6 +66,7 @@ fn two_body_conserves_energy_and_angular_momentum_over_ten_orbits() {
                 .max((hd - hd0).norm() / hd0.norm());
         }
     });
+    eprintln!("worst relative drift of energy / angular momentum over 10 orbits: {worst:.2e}");
     assert!(worst < 1e-9, "worst relative drift {worst:e}");
 }
 
@@ -120,6 +121,11 @@ fn j2_node_and_perigee_drift_match_secular_rates() {
         let raan_rate = -1.5 * k * i.cos();
         let argp_rate = 0.75 * k * (5.0 * i.cos().powi(2) - 1.0);
         let (got_raan, got_argp) = (slope(&ts, &raans), slope(&ts, &argps));
+        eprintln!(
+            "i = {i_deg} deg: dΩ/dt {:+.3} %, dω/dt {:+.3} % from the secular rates",
+            100.0 * (got_raan / raan_rate - 1.0),
+            100.0 * (got_argp / argp_rate - 1.0)
+        );
         assert!(
             ((got_raan - raan_rate) / raan_rate).abs() < 0.02,
             "i={i_deg}: dΩ/dt {got_raan:e} vs {raan_rate:e}"
@@ -222,6 +228,7 @@ fn pco_follows_hcw_prediction_for_one_orbit() {
         let (hcw, _) = reference::circular_pco(1000.0, n, p.t, alpha0);
         worst = worst.max((rho - hcw).norm());
     });
+    eprintln!("max deviation from the HCW PCO over one orbit: {worst:.2} m");
     assert!(worst < 5.0, "max deviation from HCW {worst} m");
     assert!(worst > 0.5, "deviation {worst} m implausibly small: the nonlinear terms alone give ~3 m");
 }
@@ -292,6 +299,7 @@ fn rk4_and_dop853_agree() {
     run(&mut b, &u, 10.0, steps, |_| {});
     let (ra, _) = a.hill_state();
     let (rb, _) = b.hill_state();
+    eprintln!("RK4 0.1 s vs DOP853: relative positions differ by {:.2e} m", (ra - rb).norm());
     assert!((ra - rb).norm() < 1e-3, "relative positions differ by {} m", (ra - rb).norm());
     assert!(
         (a.chief().0 - b.chief().0).norm() < 1e-2,
