@@ -29,6 +29,8 @@ const OMEGA_E: f64 = 7.292_115_9e-5;
 const SYNODIC_TOL: f64 = 0.05;
 /// Cap on the synodic period of the grid [orbits].
 const GRID_MAX_ORBITS: usize = 40;
+/// Largest number of RK4 steps of an automatic-step monodromy matrix.
+const MAX_FLOQUET_STEPS: f64 = 5e6;
 /// Semi-major axis of the paper's Figs. 3–4 [m].
 const A_FIG34: f64 = 6_945_033.0;
 /// Element labels.
@@ -43,6 +45,12 @@ struct Cli {
     /// Integration / quadrature step [s].
     #[arg(long, global = true, default_value_t = 10.0)]
     h: f64,
+    /// Greenwich sidereal angle at t = 0 [deg] (the papers leave it unstated).
+    #[arg(long, global = true, default_value_t = 0.0)]
+    greenwich0: f64,
+    /// Tilted-dipole epoch: 1975 (DGRF, DipoleParams::default()) or 2000 (IGRF, NOTES.md values).
+    #[arg(long, global = true, value_enum, default_value = "1975")]
+    dipole_epoch: Epoch,
     #[command(subcommand)]
     cmd: Cmd,
 }
@@ -117,11 +125,47 @@ enum Cmd {
         /// Design repetitions for the timing.
         #[arg(long, default_value_t = 5)]
         repeat: usize,
+        /// Factor on the paper's Q weights (sensitivity studies; 1 = paper).
+        #[arg(long, default_value_t = 1.0)]
+        q_scale: f64,
         /// RK4 step of the monodromy matrix [s] (default: min(--h, 2 / peak closed-loop rate), inside
         /// RK4's stability interval).
         #[arg(long)]
         h_floquet: Option<f64>,
     },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Epoch {
+    #[value(name = "1975")]
+    E1975,
+    #[value(name = "2000")]
+    E2000,
+}
+
+impl Cli {
+    /// The field model: the default DGRF 1975 dipole, or the IGRF 2000 dipole terms of NOTES.md
+    /// (B0 = 30 120 nT, axis coelevation 169.54°, east longitude 108.43°), with the Greenwich angle.
+    fn field(&self) -> DipoleParams {
+        let base = DipoleParams { greenwich0: self.greenwich0.to_radians(), ..DipoleParams::default() };
+        match self.dipole_epoch {
+            Epoch::E1975 => base,
+            Epoch::E2000 => DipoleParams {
+                b0: 30_120e-9,
+                coelevation: 169.54f64.to_radians(),
+                east_longitude: 108.43f64.to_radians(),
+                ..base
+            },
+        }
+    }
+
+    fn field_name(&self) -> String {
+        let epoch = match self.dipole_epoch {
+            Epoch::E1975 => "DGRF 1975",
+            Epoch::E2000 => "IGRF 2000",
+        };
+        format!("{epoch} tilted dipole, Greenwich angle {} deg at t = 0", self.greenwich0)
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -205,8 +249,8 @@ impl PaperCase {
         let chief = Vector6::new(6_892_000.0, self.i_deg.to_radians(), 0.0, 0.001, 0.0, 0.0);
         chief + Vector6::new(d[0], d[1].to_radians(), d[2].to_radians(), d[3], d[4], d[5].to_radians())
     }
-    fn model(&self) -> MeanElementModel {
-        MeanElementModel::new(GravityParams::default(), DipoleParams::default(), self.z0())
+    fn model(&self, field: DipoleParams) -> MeanElementModel {
+        MeanElementModel::new(GravityParams::default(), field, self.z0())
     }
 }
 
@@ -217,7 +261,7 @@ fn main() {
         Cmd::Grid { out, na, ni } => grid(&cli, out, *na, *ni),
         Cmd::Interval { case, a, e, max_orbits, out } => interval(&cli, *case, *a, *e, *max_orbits, out),
         Cmd::Bhat { case, out, dt } => bhat(&cli, *case, out, *dt),
-        Cmd::Floquet { out, repeat, h_floquet } => floquet(&cli, out, *repeat, *h_floquet),
+        Cmd::Floquet { out, repeat, q_scale, h_floquet } => floquet(&cli, out, *repeat, *q_scale, *h_floquet),
     };
     if let Err(e) = res {
         eprintln!("analysis: {e}");
@@ -229,9 +273,9 @@ fn main() {
 // Gramian helpers
 
 /// Model of an orbit [a, i, Ω = 0, q1 = e, q2 = 0, λ = 0].
-fn orbit_model(a: f64, i_deg: f64, e: f64) -> MeanElementModel {
+fn orbit_model(cli: &Cli, a: f64, i_deg: f64, e: f64) -> MeanElementModel {
     let z0 = Vector6::new(a, i_deg.to_radians(), 0.0, e, 0.0, 0.0);
-    MeanElementModel::new(GravityParams::default(), DipoleParams::default(), z0)
+    MeanElementModel::new(GravityParams::default(), cli.field(), z0)
 }
 
 fn synodic(model: &MeanElementModel) -> usize {
@@ -331,7 +375,7 @@ fn orbit(
     orbits: Option<usize>,
     json_out: Option<&Path>,
 ) -> Result<(), String> {
-    let model = orbit_model(a, i, e);
+    let model = orbit_model(cli, a, i, e);
     let syn = synodic(&model);
     let k = orbits.unwrap_or(syn);
     let span = k as f64 * model.period();
@@ -342,6 +386,7 @@ fn orbit(
     let ratio = vals[0] / vals[5];
     let jac = jacobi_nu0(&model, cli.scaling.scaling(), span);
     println!("orbit: a = {:.3} km, i = {i} deg, e = {e}, Omega = q2 = lambda = 0", a / 1e3);
+    println!("field: {}", cli.field_name());
     println!("scaling: {}", cli.scaling.name());
     println!(
         "Gramian interval: {k} orbits = {span:.0} s (synodic period {syn} orbits), step {} s, {:.3} s wall",
@@ -360,7 +405,7 @@ fn orbit(
             "a": a, "i_deg": i, "e": e, "scaling": cli.scaling.id(), "orbits": k, "synodic_orbits": syn,
             "span_s": span, "h": cli.h, "eigenvalues": vec_json(&vals), "nu0": vec_json(&nu0),
             "eigenvectors": (0..6).map(|c| vec_json(&vecs.column(c).into_owned())).collect::<Vec<_>>(),
-            "ratio": ratio, "wall_s": wall, "jacobi_nu0": vec_json(&jac),
+            "ratio": ratio, "wall_s": wall, "field": cli.field_name(), "jacobi_nu0": vec_json(&jac),
             "angle_nu0_jacobi": angle(&nu0, &jac),
         });
         write(path, &serde_json::to_string_pretty(&j).unwrap())?;
@@ -393,7 +438,7 @@ fn grid(cli: &Cli, out: &Path, na: usize, ni: usize) -> Result<(), String> {
     let mut pts = Vec::new();
     for &i in &i_deg {
         for &a in &a_km {
-            let model = orbit_model(a * 1e3, i, 0.001);
+            let model = orbit_model(cli, a * 1e3, i, 0.001);
             let orbits = synodic(&model).min(GRID_MAX_ORBITS);
             let span = orbits as f64 * model.period();
             let (vals, vecs) = gramian_eigen(&model, cli.scaling.scaling(), span, cli.h);
@@ -430,6 +475,11 @@ fn grid(cli: &Cli, out: &Path, na: usize, ni: usize) -> Result<(), String> {
     }
     let csv_path = out.join("grid.csv");
     write(&csv_path, &csv)?;
+    let summary = json!({
+        "na": na, "ni": ni, "a_km": a_km, "i_deg": i_deg, "e": 0.001, "scaling": cli.scaling.id(),
+        "h": cli.h, "max_orbits": GRID_MAX_ORBITS, "wall_s": wall, "field": cli.field_name(),
+    });
+    write(&out.join("grid.json"), &serde_json::to_string_pretty(&summary).unwrap())?;
     println!(
         "grid: {na} x {ni} orbits (a = 6639.2..12000 km, i = 1..90 deg; i = 1 deg stands for 0, \
          where Gauss's equations are singular), e = 0.001, scaling {}",
@@ -438,6 +488,7 @@ fn grid(cli: &Cli, out: &Path, na: usize, ni: usize) -> Result<(), String> {
     println!(
         "Gramian over each orbit's synodic period (tol {SYNODIC_TOL} day, capped at {GRID_MAX_ORBITS} orbits)"
     );
+    println!("field: {}", cli.field_name());
     println!("wall time {wall:.2} s ({:.1} ms per orbit)", 1e3 * wall / pts.len() as f64);
     println!(
         "{:>9} {:>6} {:>4} {:>10} {:>10} {:>10} {:>10} {:>10}",
@@ -457,6 +508,7 @@ fn grid(cli: &Cli, out: &Path, na: usize, ni: usize) -> Result<(), String> {
             p.jac_angle
         );
     }
+    let legends = [SeriesLabelPosition::LowerLeft, SeriesLabelPosition::LowerRight];
     for (comp, name, log) in [(0usize, "a", false), (1, "i", true)] {
         let series: Vec<(String, Vec<(f64, f64)>)> = i_deg
             .iter()
@@ -478,6 +530,7 @@ fn grid(cli: &Cli, out: &Path, na: usize, ni: usize) -> Result<(), String> {
             &format!("|nu0_{name}|"),
             &series,
             log,
+            legends[comp].clone(),
         )?;
         root.present().map_err(|e| format!("{}: {e}", path.display()))?;
         println!("wrote {}", path.display());
@@ -491,7 +544,7 @@ fn grid(cli: &Cli, out: &Path, na: usize, ni: usize) -> Result<(), String> {
 
 fn interval(cli: &Cli, case: Case, a: f64, e: f64, max_orbits: usize, out: &Path) -> Result<(), String> {
     mkdir(out)?;
-    let model = orbit_model(a, case.i_deg(), e);
+    let model = orbit_model(cli, a, case.i_deg(), e);
     let period = model.period();
     let started = Instant::now();
     let mut rows: Vec<(usize, Vector6<f64>, Matrix6<f64>)> = Vec::new();
@@ -568,7 +621,7 @@ fn interval(cli: &Cli, case: Case, a: f64, e: f64, max_orbits: usize, out: &Path
     );
     let summary = json!({
         "case": name, "a": a, "i_deg": case.i_deg(), "e": e, "scaling": cli.scaling.id(),
-        "synodic_orbits": syn, "max_angle_to_synodic": drift, "wall_s": wall,
+        "synodic_orbits": syn, "max_angle_to_synodic": drift, "wall_s": wall, "field": cli.field_name(),
     });
     write(&out.join(format!("interval_{name}.json")), &serde_json::to_string_pretty(&summary).unwrap())?;
     let path = out.join(format!("interval_{name}.png"));
@@ -589,6 +642,7 @@ fn interval(cli: &Cli, case: Case, a: f64, e: f64, max_orbits: usize, out: &Path
             "",
             &series,
             true,
+            SeriesLabelPosition::LowerRight,
         )?;
     }
     root.present().map_err(|e| format!("{}: {e}", path.display()))?;
@@ -599,9 +653,10 @@ fn interval(cli: &Cli, case: Case, a: f64, e: f64, max_orbits: usize, out: &Path
 // ---------------------------------------------------------------------------------------------
 // bhat (Fig. 5)
 
-fn design(cli: &Cli, case: Case) -> Result<(PaperCase, f64, AsymptoticLqr), String> {
-    let pc = case.paper();
-    let model = pc.model();
+fn design(cli: &Cli, case: Case, q_scale: f64) -> Result<(PaperCase, f64, AsymptoticLqr), String> {
+    let mut pc = case.paper();
+    pc.q *= q_scale;
+    let model = pc.model(cli.field());
     let span = synodic(&model) as f64 * model.period();
     let lqr = AsymptoticLqr::design(model, cli.scaling.scaling(), span, pc.q, pc.r, cli.h)?;
     Ok((pc, span, lqr))
@@ -609,7 +664,7 @@ fn design(cli: &Cli, case: Case) -> Result<(PaperCase, f64, AsymptoticLqr), Stri
 
 fn bhat(cli: &Cli, case: Case, out: &Path, dt: f64) -> Result<(), String> {
     mkdir(out)?;
-    let (pc, span, lqr) = design(cli, case)?;
+    let (pc, span, lqr) = design(cli, case, 1.0)?;
     let n = (span / dt).ceil() as usize;
     // B̂_k is the component along ν_k (eigenvalues ascending): b_hat()[5 - k].
     let mut rows = Vec::with_capacity(n + 1);
@@ -644,6 +699,12 @@ fn bhat(cli: &Cli, case: Case, out: &Path, dt: f64) -> Result<(), String> {
     );
     println!("ratio mean|B_hat_0| / min_k>0 mean|B_hat_k| = {:.4e}", mean[0] / min_other);
     println!("fraction of samples where |B_hat_0| is the smallest component: {frac_smallest:.4}");
+    let summary = json!({
+        "case": pc.name, "scaling": cli.scaling.id(), "span_s": span, "dt": dt, "mean_abs": vec_json(&mean),
+        "ratio_b0_to_min_other": mean[0] / min_other, "fraction_b0_smallest": frac_smallest,
+        "field": cli.field_name(),
+    });
+    write(&out.join(format!("bhat_{}.json", pc.name)), &serde_json::to_string_pretty(&summary).unwrap())?;
     let series: Vec<(String, Vec<(f64, f64)>)> = (0..6)
         .map(|k| {
             let stride = (rows.len() / 3000).max(1);
@@ -660,6 +721,7 @@ fn bhat(cli: &Cli, case: Case, out: &Path, dt: f64) -> Result<(), String> {
         "|B_hat_k|",
         &series,
         true,
+        SeriesLabelPosition::MiddleRight,
     )?;
     root.present().map_err(|e| format!("{}: {e}", path.display()))?;
     println!("wrote {} and {}", csv_path.display(), path.display());
@@ -701,7 +763,7 @@ fn stiffness(lqr: &AsymptoticLqr, h: f64) -> (f64, f64) {
     (peak, sum / (n + 1) as f64)
 }
 
-fn floquet(cli: &Cli, out: &Path, repeat: usize, h_floquet: Option<f64>) -> Result<(), String> {
+fn floquet(cli: &Cli, out: &Path, repeat: usize, q_scale: f64, h_floquet: Option<f64>) -> Result<(), String> {
     mkdir(out)?;
     let mut cases = serde_json::Map::new();
     println!(
@@ -709,12 +771,13 @@ fn floquet(cli: &Cli, out: &Path, repeat: usize, h_floquet: Option<f64>) -> Resu
         cli.scaling.name(),
         cli.h
     );
+    println!("field: {}", cli.field_name());
     for case in [Case::Equatorial, Case::Polar] {
         let mut times = Vec::new();
         let mut designed = None;
         for _ in 0..repeat.max(1) {
             let started = Instant::now();
-            let d = design(cli, case)?;
+            let d = design(cli, case, q_scale)?;
             times.push(started.elapsed().as_secs_f64());
             designed = Some(d);
         }
@@ -724,7 +787,13 @@ fn floquet(cli: &Cli, out: &Path, repeat: usize, h_floquet: Option<f64>) -> Resu
         let started = Instant::now();
         let (peak_rate, mean_rate) = stiffness(&lqr, cli.h);
         let h_floq = h_floquet.unwrap_or(cli.h.min(2.0 / peak_rate));
-        let mult = lqr.floquet_multipliers(span, h_floq)?;
+        let steps = span / h_floq;
+        // A fixed-step RK4 monodromy of a very stiff loop (the SI scaling) would take minutes.
+        let mult = if h_floquet.is_none() && steps > MAX_FLOQUET_STEPS {
+            None
+        } else {
+            Some(lqr.floquet_multipliers(span, h_floq)?)
+        };
         let t_floq = started.elapsed().as_secs_f64();
         let g = g_matrix(&lqr, cli.h);
         let a_c: Matrix5 = lqr.a_hat.fixed_view::<5, 5>(0, 0).into_owned();
@@ -756,17 +825,29 @@ fn floquet(cli: &Cli, out: &Path, repeat: usize, h_floquet: Option<f64>) -> Resu
             "closed-loop fast rate b_cᵀ P b_c / R: peak {peak_rate:.3e} 1/s, mean {mean_rate:.3e} 1/s; \
              monodromy RK4 step {h_floq:.4} s"
         );
-        println!("1 - |mu_6| = {:.3e}", 1.0 - mult[5].norm());
-        println!("{:>3} {:>12} {:>12} {:>12}", "k", "ours", "Table 2", "ours/paper");
-        for (k, m) in mult.iter().enumerate() {
-            println!(
-                "{:>3} {:>12.4e} {:>12.4e} {:>12.4e}",
-                k + 1,
-                m.norm(),
-                pc.table2[k],
-                m.norm() / pc.table2[k]
-            );
+        match &mult {
+            None => println!(
+                "Floquet multipliers skipped: {steps:.2e} RK4 steps needed (limit {MAX_FLOQUET_STEPS:e}); \
+                 pass --h-floquet to force"
+            ),
+            Some(mult) => {
+                println!("1 - |mu_6| = {:.3e}", 1.0 - mult[5].norm());
+                println!("{:>3} {:>12} {:>12} {:>12}", "k", "ours", "Table 2", "ours/paper");
+                for (k, m) in mult.iter().enumerate() {
+                    println!(
+                        "{:>3} {:>12.4e} {:>12.4e} {:>12.4e}",
+                        k + 1,
+                        m.norm(),
+                        pc.table2[k],
+                        m.norm() / pc.table2[k]
+                    );
+                }
+            }
         }
+        let mult_json = mult
+            .as_ref()
+            .map(|m| m.iter().map(|m| json!({"re": m.re, "im": m.im, "abs": m.norm()})).collect::<Vec<_>>());
+        let mult_abs = mult.as_ref().map(|m| m.iter().map(|m| m.norm()).collect::<Vec<_>>());
         let mut a_hat = DMatrix::zeros(6, 6);
         a_hat.copy_from(&lqr.a_hat);
         let mut t = DMatrix::zeros(6, 6);
@@ -777,6 +858,7 @@ fn floquet(cli: &Cli, out: &Path, repeat: usize, h_floquet: Option<f64>) -> Resu
                 "i_deg": pc.i_deg,
                 "z0": vec_json(&lqr.model.z0),
                 "scaling": cli.scaling.id(),
+                "field": cli.field_name(),
                 "d": vec_json(&lqr.d),
                 "span_s": span,
                 "orbits": synodic(&lqr.model),
@@ -792,8 +874,8 @@ fn floquet(cli: &Cli, out: &Path, repeat: usize, h_floquet: Option<f64>) -> Resu
                 "care_residual": res,
                 "eigenvalues": vec_json(&lqr.eigenvalues),
                 "nu0": vec_json(&nu0),
-                "multipliers": mult.iter().map(|m| json!({"re": m.re, "im": m.im, "abs": m.norm()})).collect::<Vec<_>>(),
-                "multipliers_abs": mult.iter().map(|m| m.norm()).collect::<Vec<_>>(),
+                "multipliers": mult_json,
+                "multipliers_abs": mult_abs,
                 "table2": pc.table2.to_vec(),
                 "design_time_s": {"min": t_min, "median": t_med, "runs": times.len()},
                 "floquet_time_s": t_floq,
@@ -833,6 +915,7 @@ fn lines(
     y_desc: &str,
     series: &[(String, Vec<(f64, f64)>)],
     log_y: bool,
+    legend: SeriesLabelPosition,
 ) -> Result<(), String> {
     register_font()?;
     let e = |x: &dyn std::fmt::Display| format!("{title}: {x}");
@@ -867,7 +950,7 @@ fn lines(
                 .configure_mesh()
                 .x_desc(x_desc)
                 .y_desc(y_desc)
-                .y_label_formatter(&|v| format!("{v:.1e}"))
+                .y_label_formatter(&|v: &f64| if log_y { format!("{v:.0e}") } else { format!("{v:.4}") })
                 .draw()
                 .map_err(|x| e(&x))?;
             for (k, (label, pts)) in series.iter().enumerate() {
@@ -880,7 +963,7 @@ fn lines(
             }
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
+                .position(legend.clone())
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .draw()

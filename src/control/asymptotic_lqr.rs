@@ -47,6 +47,8 @@ pub struct AsymptoticLqr {
     pub a_hat: Matrix6<f64>,
     /// Input weight R.
     pub r: f64,
+    /// G = B̂_ss B̂_ssᵀ (eq. 21, R⁻¹ included).
+    pub g: Matrix5,
     /// Asymptotic Riccati solution P_ss (eq. 20).
     pub p_ss: Matrix5,
 }
@@ -87,7 +89,7 @@ impl AsymptoticLqr {
         let to_d = |m: &Matrix5| DMatrix::from_column_slice(5, 5, m.as_slice());
         let p = care::solve_care(&to_d(&a_c), &to_d(&g), &(DMatrix::identity(5, 5) * q))?;
         let p_ss = Matrix5::from_column_slice(p.as_slice());
-        Ok(Self { model, d, span, eigenvalues, t, a_hat, r, p_ss })
+        Ok(Self { model, d, span, eigenvalues, t, a_hat, r, g, p_ss })
     }
 
     fn b_c(t: &Matrix6<f64>, b_s: &Vector6<f64>) -> Vector5 {
@@ -111,8 +113,10 @@ impl AsymptoticLqr {
         -(bc.transpose() * self.p_ss * xh.fixed_rows::<5>(0))[0] / self.r
     }
 
-    /// Monodromy matrix of the closed loop in x̂ over [0, period] (eq. 24), RK4 step h.
-    pub fn monodromy(&self, period: f64, h: f64) -> Matrix6<f64> {
+    /// Monodromy matrix of the closed loop in x̂ over [0, period] (eq. 24), RK4 with step at most
+    /// h and at most 1/‖A_cl‖ (sampled over the period), so the fast closed-loop modes stay inside
+    /// RK4's stability region.
+    pub fn monodromy(&self, period: f64, h: f64) -> Result<Matrix6<f64>, String> {
         let mut gain = SMatrix::<f64, 5, 6>::zeros();
         gain.fixed_view_mut::<5, 5>(0, 0).copy_from(&self.p_ss);
         let a_cl = |t: f64| {
@@ -120,7 +124,13 @@ impl AsymptoticLqr {
             let bc: Vector5 = b.fixed_rows::<5>(0).into_owned();
             self.a_hat - b * (bc.transpose() * gain) / self.r
         };
-        let n = (period / h).ceil() as usize;
+        let samples = (period / h).ceil() as usize;
+        let peak = (0..=samples).map(|k| a_cl(k as f64 * period / samples as f64).norm()).fold(0.0, f64::max);
+        let step = h.min(1.0 / peak.max(1e-300));
+        let n = (period / step).ceil() as usize;
+        if n > 50_000_000 {
+            return Err(format!("closed loop too stiff for the monodromy (peak rate {peak:e} 1/s)"));
+        }
         let dt = period / n as f64;
         let mut phi = Matrix6::identity();
         for k in 0..n {
@@ -132,12 +142,12 @@ impl AsymptoticLqr {
             let k4 = a1 * (phi + k3 * dt);
             phi += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
         }
-        phi
+        if phi.iter().all(|v| v.is_finite()) { Ok(phi) } else { Err("monodromy matrix is not finite".into()) }
     }
 
     /// Floquet multipliers of the closed loop over one period, sorted by magnitude.
     pub fn floquet_multipliers(&self, period: f64, h: f64) -> Result<Vec<Complex<f64>>, String> {
-        let phi = self.monodromy(period, h);
+        let phi = self.monodromy(period, h)?;
         let mut m = gramian::eigenvalues(&DMatrix::from_column_slice(6, 6, phi.as_slice()))?;
         m.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
         Ok(m)
