@@ -34,7 +34,7 @@ SCENARIOS = [
 ]
 
 MEASURES = [
-    ("cost", "hybrid cost J (eq. 18)", "-"),
+    ("cost", "cost J (paper 2 eq. 18; paper 1 rows: the LQR cost of its own weights)", "-"),
     ("rms_charge", "RMS specific charge", "C/kg"),
     ("rms_lorentz", "RMS Lorentz acceleration", "N/kg"),
     ("impulse_rms", "impulse RMS sqrt(sum nu^2 / N)", "N s/kg"),
