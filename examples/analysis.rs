@@ -8,6 +8,10 @@
 //! in rad; si: δa in m). The equatorial case uses i = 1 deg: Gauss's equations (eq. 5) divide by
 //! sin i and are singular at i = 0.
 
+#[path = "cosim/plot.rs"]
+#[allow(dead_code)] // the time-series plot is the master's
+mod plot;
+
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use lorentz_formation::analysis::gramian;
@@ -733,20 +737,6 @@ fn bhat(cli: &Cli, case: Case, out: &Path, dt: f64) -> Result<(), String> {
 
 /// G = B̂_ss B̂_ssᵀ of eq. 21, recomputed exactly as in `AsymptoticLqr::design` (trapezoid rule
 /// over [0, span] with n = ⌈span/h⌉ intervals).
-fn g_matrix(lqr: &AsymptoticLqr, h: f64) -> Matrix5 {
-    let span = lqr.span;
-    let dm = Matrix6::from_diagonal(&lqr.d);
-    let n = (span / h).ceil().max(1.0) as usize;
-    let dt = span / n as f64;
-    let mut g = Matrix5::zeros();
-    for k in 0..=n {
-        let b = lqr.t.transpose() * (dm * lqr.model.b_tilde(k as f64 * dt));
-        let bc = b.fixed_rows::<5>(0).into_owned();
-        let wgt = if k == 0 || k == n { 0.5 } else { 1.0 };
-        g += bc * bc.transpose() * (wgt * dt / (span * lqr.r));
-    }
-    g
-}
 
 /// Peak and mean over the span of the closed loop's fast rate b̂_cᵀ P_ss b̂_c / R [1/s] (the
 /// nonzero eigenvalue of the rank-one feedback term), sampled every h.
@@ -795,7 +785,7 @@ fn floquet(cli: &Cli, out: &Path, repeat: usize, q_scale: f64, h_floquet: Option
             Some(lqr.floquet_multipliers(span, h_floq)?)
         };
         let t_floq = started.elapsed().as_secs_f64();
-        let g = g_matrix(&lqr, cli.h);
+        let g = lqr.g;
         let a_c: Matrix5 = lqr.a_hat.fixed_view::<5, 5>(0, 0).into_owned();
         let q = Matrix5::identity() * pc.q;
         let res = care::residual(&m5(&a_c), &m5(&g), &m5(&q), &m5(&lqr.p_ss));
@@ -894,18 +884,7 @@ fn floquet(cli: &Cli, out: &Path, repeat: usize, q_scale: f64, h_floquet: Option
 // ---------------------------------------------------------------------------------------------
 // plotting
 
-const FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
-
-fn register_font() -> Result<(), String> {
-    static DONE: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
-    DONE.get_or_init(|| {
-        let bytes = std::fs::read(FONT).map_err(|e| format!("{FONT}: {e} (install fonts-dejavu-core)"))?;
-        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-            .map_err(|_| "invalid font".to_string())
-    })
-    .clone()
-}
+use plot::register_font;
 
 /// Line plot of several (label, points) series on one drawing area, optionally with a log y axis.
 fn lines(
