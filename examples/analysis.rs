@@ -735,9 +735,6 @@ fn bhat(cli: &Cli, case: Case, out: &Path, dt: f64) -> Result<(), String> {
 // ---------------------------------------------------------------------------------------------
 // floquet (Table 2)
 
-/// G = B̂_ss B̂_ssᵀ of eq. 21, recomputed exactly as in `AsymptoticLqr::design` (trapezoid rule
-/// over [0, span] with n = ⌈span/h⌉ intervals).
-
 /// Peak and mean over the span of the closed loop's fast rate b̂_cᵀ P_ss b̂_c / R [1/s] (the
 /// nonzero eigenvalue of the rank-one feedback term), sampled every h.
 fn stiffness(lqr: &AsymptoticLqr, h: f64) -> (f64, f64) {
