@@ -19,9 +19,15 @@ pub fn j2_perturbation(g: &GravityParams, r: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(k * s * r.x, k * s * r.y, k * (s - 2.0) * z)
 }
 
-/// Total gravitational acceleration: two-body plus (when `g.j2 != 0`) J2.
+/// Total gravitational acceleration, two-body plus J2 (eq. 6 with eq. 8), sharing |r| between
+/// the two terms: −μ r/r³ + (3μJ2R²/2r⁵)[(5z²/r² − 1) r − 2z ĝ3].
 pub fn acceleration(g: &GravityParams, r: &Vector3<f64>) -> Vector3<f64> {
-    if g.j2 == 0.0 { two_body(g.mu, r) } else { two_body(g.mu, r) + j2_perturbation(g, r) }
+    let rn2 = r.norm_squared();
+    let inv_r3 = 1.0 / (rn2 * rn2.sqrt());
+    let k = 1.5 * g.j2 * g.r_e * g.r_e / rn2;
+    let s = 5.0 * r.z * r.z / rn2 - 1.0;
+    let radial = -g.mu * inv_r3 * (1.0 - k * s);
+    Vector3::new(radial * r.x, radial * r.y, radial * r.z - 2.0 * g.mu * inv_r3 * k * r.z)
 }
 
 /// J2 potential energy per unit mass, U_J2 = μ J2 R² (3 sin²φ − 1) / (2 r³), with f_p = −∇U_J2.
@@ -34,6 +40,20 @@ pub fn j2_potential(g: &GravityParams, r: &Vector3<f64>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The combined acceleration equals the two terms evaluated separately.
+    #[test]
+    fn combined_acceleration_is_two_body_plus_j2() {
+        let g = GravityParams::default();
+        for r in [
+            Vector3::new(4.1e6, -3.3e6, 4.4e6),
+            Vector3::new(7.0e6, 0.0, 0.0),
+            Vector3::new(0.0, 1.0e5, -6.9e6),
+        ] {
+            let separate = two_body(g.mu, &r) + j2_perturbation(&g, &r);
+            assert!((acceleration(&g, &r) - separate).norm() < 1e-14 * separate.norm());
+        }
+    }
 
     /// f_p must be minus the gradient of the J2 potential (checked by central differences).
     #[test]

@@ -416,9 +416,7 @@ pub unsafe extern "C" fn fmi2GetReal(
     with_instance(c, "fmi2GetReal", GETTABLE, |inst| {
         let (vr, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(value, n, "value")?) };
         prepare_for_get(inst)?;
-        for (r, o) in vr.iter().zip(out.iter_mut()) {
-            *o = inst.slave.get_real(*r)?;
-        }
+        inst.slave.get_reals(vr, out)?;
         Ok(OK)
     })
 }
@@ -507,9 +505,7 @@ pub unsafe extern "C" fn fmi2SetReal(
     with_instance(c, "fmi2SetReal", SETTABLE, |inst| {
         let (vr, vals) = unsafe { (slice(vr, n, "vr")?, slice(value, n, "value")?) };
         let scope = inst.scope();
-        for (r, v) in vr.iter().zip(vals) {
-            inst.slave.set_real(*r, *v, scope)?;
-        }
+        inst.slave.set_reals(vr, vals, scope)?;
         Ok(OK)
     })
 }

@@ -22,6 +22,10 @@ pub trait Slave: Send {
     fn get_real(&mut self, vr: u32) -> Result<f64, String>;
     /// Writes a Real (NaN and infinities refused).
     fn set_real(&mut self, vr: u32, value: f64, scope: SetScope) -> Result<(), String>;
+    /// Reads several Reals (one dynamic dispatch for the whole call).
+    fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String>;
+    /// Writes several Reals.
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64], scope: SetScope) -> Result<(), String>;
     /// Reads an Integer or Boolean (as 0/1).
     fn get_int(&mut self, vr: u32, ty: BaseType) -> Result<i64, String>;
     /// Writes an Integer or Boolean.
@@ -120,6 +124,24 @@ impl<M: Model> Slave for ModelSlave<M> {
             _ => return Err(format!("{} cannot be set", v.name)),
         }
         self.mark_set(v);
+        Ok(())
+    }
+
+    fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
+        self.refresh();
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match Self::var(*vr, BaseType::Real)?.kind {
+                Kind::Real { get, index, .. } => *o = get(&self.model, index),
+                _ => unreachable!("type checked"),
+            }
+        }
+        Ok(())
+    }
+
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64], scope: SetScope) -> Result<(), String> {
+        for (vr, v) in vrs.iter().zip(values) {
+            self.set_real(*vr, *v, scope)?;
+        }
         Ok(())
     }
 

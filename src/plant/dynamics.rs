@@ -64,8 +64,7 @@ impl Forces {
 
     /// Gravitational acceleration (eq. 6): two-body plus J2 when enabled.
     pub fn gravity(&self, r: &Vector3<f64>) -> Vector3<f64> {
-        let a = gravity::two_body(self.gravity.mu, r);
-        if self.j2 { a + gravity::j2_perturbation(&self.gravity, r) } else { a }
+        if self.j2 { gravity::acceleration(&self.gravity, r) } else { gravity::two_body(self.gravity.mu, r) }
     }
 
     /// Lorentz acceleration on the deputy at (t, r_d, v_d) for specific charge q̂ (eq. 9a).
