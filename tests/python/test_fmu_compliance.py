@@ -1,4 +1,4 @@
-"""Static compliance of the plant FMU: fmpy's validator and the FMU Manipulation Toolbox checker."""
+"""Static compliance of both FMUs: fmpy's validator and the FMU Manipulation Toolbox checker."""
 
 from __future__ import annotations
 
@@ -8,15 +8,20 @@ import sys
 from pathlib import Path
 
 import fmpy
+import pytest
 from fmpy.validation import validate_fmu
 
+MODELS = ["FormationPlant", "HybridLqrController"]
 
-def test_fmpy_validate_fmu_reports_no_problems(plant_fmu):
-    problems = validate_fmu(plant_fmu)
+
+@pytest.mark.parametrize("model", MODELS)
+def test_fmpy_validate_fmu_reports_no_problems(fmu_dir, model):
+    fmu = str(fmu_dir / "fmi2" / f"{model}.fmu")
+    problems = validate_fmu(fmu)
     assert problems == [], "fmpy.validation.validate_fmu problems:\n" + "\n".join(map(str, problems))
-    md = fmpy.read_model_description(plant_fmu)
+    md = fmpy.read_model_description(fmu)
     assert md.fmiVersion == "2.0"
-    assert md.coSimulation is not None and md.coSimulation.modelIdentifier == "FormationPlant"
+    assert md.coSimulation is not None and md.coSimulation.modelIdentifier == model
 
 
 # fmutool logs every line as "<LEVEL> | <message>"; checker errors are logged at ERROR level
@@ -24,9 +29,10 @@ def test_fmpy_validate_fmu_reports_no_problems(plant_fmu):
 _BAD_LEVEL = re.compile(r"^\s*(ERROR|CRITICAL|FATAL)\b", re.IGNORECASE)
 
 
-def test_fmutool_check_reports_no_errors(plant_fmu):
+@pytest.mark.parametrize("model", MODELS)
+def test_fmutool_check_reports_no_errors(fmu_dir, model):
     fmutool = Path(sys.executable).parent / "fmutool"
-    p = subprocess.run([str(fmutool), "-check", "-input", plant_fmu],
+    p = subprocess.run([str(fmutool), "-check", "-input", str(fmu_dir / "fmi2" / f"{model}.fmu")],
                        capture_output=True, text=True, timeout=300)
     out = p.stdout + p.stderr
     print(out)
