@@ -166,3 +166,51 @@ fn paper1_impulsive_law_uses_less_dv_with_larger_penalty() {
         .collect();
     assert!(dv[0] > dv[1] && dv[1] > dv[2] && dv[2] > 0.0, "{dv:?}");
 }
+
+/// Restoring both FMUs' states (fmi2GetFMUstate / fmi2SetFMUstate through the importer) replays
+/// the closed loop bit for bit, impulses included.
+#[test]
+fn restored_fmu_states_replay_the_closed_loop_exactly() {
+    use fmi::fmi2::instance::{CoSimulation, Common};
+    let sc = scenario("paper2_sec42_hybrid4_elliptic");
+    let stop = sc.orbits * sc.chief_period();
+    let mut plant = cosim::Slave::load(&fmu_dir().join("FormationPlant.fmu"), "plant").unwrap();
+    let mut ctrl = cosim::Slave::load(&fmu_dir().join("HybridLqrController.fmu"), "controller").unwrap();
+    plant.init(stop, &sc.plant).unwrap();
+    ctrl.init(stop, sc.controller.as_ref().unwrap()).unwrap();
+    plant.inst.exit_initialization_mode().unwrap();
+    ctrl.inst.exit_initialization_mode().unwrap();
+    let meas = cosim::names(&["rho", "rhodot", "r_c", "v_c", "r_d", "v_d"]);
+    let (p_out, c_in) = (plant.vrs(&meas).unwrap(), ctrl.vrs(&meas).unwrap());
+    let (c_cmd, p_cmd) =
+        (ctrl.vrs(&cosim::names(&["dv"])).unwrap(), plant.vrs(&cosim::names(&["dv"])).unwrap());
+    let (c_q, p_q) = (ctrl.vrs(&["q_m".into()]).unwrap(), plant.vrs(&["q_m".into()]).unwrap());
+    let (c_n, p_n) = (ctrl.vr("impulse_count").unwrap().0, plant.vr("impulse_count").unwrap().0);
+    let h = sc.chief_period() / 400.0;
+    let step = |plant: &mut cosim::Slave, ctrl: &mut cosim::Slave, k: usize| -> [f64; 2] {
+        let (mut m, mut q, mut dv) = ([0.0; 18], [0.0; 1], [0.0; 3]);
+        plant.get(&p_out, &mut m).unwrap();
+        ctrl.put(&c_in, &m).unwrap();
+        ctrl.get(&c_q, &mut q).unwrap();
+        ctrl.get(&c_cmd, &mut dv).unwrap();
+        let n = ctrl.get_int(c_n).unwrap();
+        plant.put(&p_q, &q).unwrap();
+        plant.put(&p_cmd, &dv).unwrap();
+        plant.put_int(p_n, n).unwrap();
+        let t = k as f64 * h;
+        plant.inst.do_step(t, h, true).unwrap();
+        ctrl.inst.do_step(t, h, true).unwrap();
+        [q[0], m[0]]
+    };
+    for k in 0..150 {
+        step(&mut plant, &mut ctrl, k);
+    }
+    let (ps, cs) = (plant.inst.get_fmu_state().unwrap(), ctrl.inst.get_fmu_state().unwrap());
+    // 150 more steps cross the impulse at T/2 (step 200).
+    let first: Vec<[f64; 2]> = (150..300).map(|k| step(&mut plant, &mut ctrl, k)).collect();
+    Result::<_, _>::from(plant.inst.set_fmu_state(&ps)).unwrap();
+    Result::<_, _>::from(ctrl.inst.set_fmu_state(&cs)).unwrap();
+    let again: Vec<[f64; 2]> = (150..300).map(|k| step(&mut plant, &mut ctrl, k)).collect();
+    assert_eq!(first, again);
+    assert!(first.iter().any(|x| x[0] != 0.0));
+}

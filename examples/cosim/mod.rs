@@ -21,7 +21,8 @@ use std::path::Path;
 
 /// One FMU instance with its value references by name.
 pub struct Slave {
-    inst: InstanceCS,
+    /// The FMI 2.0 instance.
+    pub inst: InstanceCS,
     vars: HashMap<String, (u32, char)>,
     _import: Fmi2Import,
 }
@@ -56,7 +57,8 @@ impl Slave {
         Ok(Slave { inst, vars, _import: import })
     }
 
-    fn vr(&self, name: &str) -> Result<(u32, char), String> {
+    /// Value reference and type letter (R, I, B) of a variable.
+    pub fn vr(&self, name: &str) -> Result<(u32, char), String> {
         self.vars.get(name).copied().ok_or_else(|| format!("no variable {name}"))
     }
 
@@ -99,7 +101,12 @@ impl Slave {
         self.inst.set_integer(&[vr], &[v]).map(|_| ()).map_err(err("set_integer"))
     }
 
-    fn init(&mut self, stop: f64, params: &std::collections::BTreeMap<String, Value>) -> Result<(), String> {
+    /// setupExperiment, the parameters, enterInitializationMode.
+    pub fn init(
+        &mut self,
+        stop: f64,
+        params: &std::collections::BTreeMap<String, Value>,
+    ) -> Result<(), String> {
         self.inst.setup_experiment(None, 0.0, Some(stop)).map_err(err("setup_experiment"))?;
         for (k, v) in params {
             self.set(k, v)?;
@@ -108,7 +115,8 @@ impl Slave {
     }
 }
 
-fn names(base: &[&str]) -> Vec<String> {
+/// `<base>_x, <base>_y, <base>_z` for each base name.
+pub fn names(base: &[&str]) -> Vec<String> {
     base.iter().flat_map(|b| ["x", "y", "z"].map(|a| format!("{b}_{a}"))).collect()
 }
 

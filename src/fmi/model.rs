@@ -129,7 +129,9 @@ pub trait Model: Sized + Send + 'static {
     /// Writes the internal state that the parameters and inputs do not determine.
     fn save_internal(&self, w: &mut ByteWriter);
     /// Restores what `save_internal` wrote (parameters and inputs are already set).
-    fn load_internal(&mut self, r: &mut ByteReader) -> Result<(), String>;
+    /// `previous` is the instance being overwritten: a model may take expensive derived data from
+    /// it when its parameters are the same (e.g. a Riccati solution).
+    fn load_internal(&mut self, r: &mut ByteReader, previous: &mut Self) -> Result<(), String>;
 }
 
 /// Builds a variable table with the naming and description conventions of the project.

@@ -246,7 +246,7 @@ impl<M: Model> Slave for ModelSlave<M> {
         if !r.at_end() {
             return Err("FMU state: trailing bytes after the model state".into());
         }
-        fresh.model.load_internal(&mut inner)?;
+        fresh.model.load_internal(&mut inner, &mut self.model)?;
         if !inner.at_end() {
             return Err("FMU state: trailing bytes after the model state".into());
         }

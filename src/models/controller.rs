@@ -663,16 +663,20 @@ impl Model for ControllerModel {
         w.f64(self.pending_half_step);
     }
 
-    fn load_internal(&mut self, r: &mut ByteReader) -> Result<(), String> {
+    fn load_internal(&mut self, r: &mut ByteReader, previous: &mut Self) -> Result<(), String> {
         let designed = r.bool()?;
         let (t, fired) = (r.f64()?, r.i64()?);
         let (cc, ci, ph) = (r.f64()?, r.f64()?, r.f64()?);
-        // The Riccati solution is a function of the parameters: redo it rather than store it.
-        self.law = if designed { Some(self.p.design()?) } else { None };
-        let n = self.law.as_ref().map_or(0, |l| l.impulses().len());
+        // The designed law is a function of the parameters: take it over when they are unchanged,
+        // otherwise redo it (it is never stored in the bytes).
+        let reuse = designed && previous.p == self.p && previous.law.is_some();
+        let law = if designed && !reuse { Some(self.p.design()?) } else { None };
+        let n = if reuse { previous.law.as_ref() } else { law.as_ref() }.map_or(0, |l| l.impulses().len());
         if fired < 0 || fired as usize > n {
             return Err(format!("FMU state: {fired} impulses fired, the schedule has {n}"));
         }
+        // Only now, with the state accepted, is the previous instance's law taken.
+        self.law = if reuse { previous.law.take() } else { law };
         self.t = t;
         self.fired = fired as usize;
         self.cost_continuous = cc;

@@ -335,7 +335,7 @@ impl Model for PlantModel {
         }
     }
 
-    fn load_internal(&mut self, r: &mut ByteReader) -> Result<(), String> {
+    fn load_internal(&mut self, r: &mut ByteReader, _previous: &mut Self) -> Result<(), String> {
         self.plant = None;
         if r.bool()? {
             let mut p = self.p.build(0.0);
