@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Installs what the build, the tests and the main job need on a fresh Debian machine:
 # libclang-dev (bindgen in the `fmi` crate, used by the Rust master and the import tests),
-# libtbb12 (ecos), and the Python venv .venv with fmpy and the other FMI tools.
+# libtbb12 (ecos), fonts-dejavu-core (text in the PNG plots), and the Python venv .venv with
+# fmpy and the other FMI tools.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 need_apt=()
 dpkg -s libclang-dev >/dev/null 2>&1 || need_apt+=(libclang-dev)
 dpkg -s libtbb12 >/dev/null 2>&1 || need_apt+=(libtbb12)
+dpkg -s fonts-dejavu-core >/dev/null 2>&1 || need_apt+=(fonts-dejavu-core)
 if [ ${#need_apt[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
   $SUDO apt-get update -qq
