@@ -2,6 +2,7 @@
 //! realizes the optimal cost ½ e₀ᵀ P(0⁻) e₀ (eq. 18–20 agree), the Riccati pass converges.
 
 use lorentz_formation::astro::constants::MU_EARTH;
+use lorentz_formation::astro::kepler::InitialElements;
 use lorentz_formation::astro::magnetic_field::DipoleParams;
 use lorentz_formation::control::hybrid_lqr::{
     Eq16Reading, HybridLqr, Reference, RiccatiGrid, Weights, impulse_times,
@@ -12,7 +13,10 @@ use nalgebra::{Matrix3, Vector6};
 use std::f64::consts::FRAC_PI_4;
 
 fn paper2_orbit() -> KeplerOrbit {
-    KeplerOrbit { mu: MU_EARTH, a: 7.092e6, e: 0.1, i: 0.0, raan: FRAC_PI_4, argp: FRAC_PI_4, m0: 0.0 }
+    KeplerOrbit {
+        mu: MU_EARTH,
+        el: InitialElements { a: 7.092e6, e: 0.1, i: 0.0, raan: FRAC_PI_4, argp: FRAC_PI_4, m0: 0.0 },
+    }
 }
 
 /// Paper 2, Sec. 4.2 weights, elliptic model, `per_orbit` impulses from t = 0, horizon in orbits.

@@ -163,6 +163,64 @@ pub fn state_to_elements(mu: f64, r: &Vector3<f64>, v: &Vector3<f64>) -> Element
     Elements { a, e, i, raan, argp, nu }
 }
 
+/// Classical elements of an orbit at t = 0, with the mean anomaly M0 in place of θ.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InitialElements {
+    /// Semimajor axis [m].
+    pub a: f64,
+    /// Eccentricity [-].
+    pub e: f64,
+    /// Inclination [rad].
+    pub i: f64,
+    /// Right ascension of the ascending node [rad].
+    pub raan: f64,
+    /// Argument of perigee [rad].
+    pub argp: f64,
+    /// Mean anomaly at the start time [rad] (0: start at perigee, t0 = time of perigee passage).
+    pub m0: f64,
+}
+
+impl InitialElements {
+    /// Classical elements at the start (Kepler's equation solved for the true anomaly).
+    pub fn elements(&self) -> Elements {
+        Elements {
+            a: self.a,
+            e: self.e,
+            i: self.i,
+            raan: self.raan,
+            argp: self.argp,
+            nu: true_from_mean(self.m0, self.e),
+        }
+    }
+
+    /// The nonsingular set [a, i, Ω, q1, q2, λ] of these elements (paper 1, Sec. II).
+    pub fn nonsingular(&self) -> crate::astro::mean_elements::Nonsingular {
+        let (q1, q2) = (self.e * self.argp.cos(), self.e * self.argp.sin());
+        crate::astro::mean_elements::nonsingular(self.a, self.i, self.raan, q1, q2, self.m0 + self.argp)
+    }
+
+    /// Checks the orbit is a bound ellipse above the Earth; errors name the variable.
+    pub fn validate(&self, prefix: &str, r_e: f64) -> Result<(), String> {
+        if !(0.0..1.0).contains(&self.e) {
+            return Err(format!("{prefix}e = {} is not an ellipse: 0 <= e < 1 is required", self.e));
+        }
+        if self.a.is_nan() || self.a <= 0.0 {
+            return Err(format!("{prefix}a = {} m must be positive", self.a));
+        }
+        let rp = self.a * (1.0 - self.e);
+        if rp <= r_e {
+            return Err(format!(
+                "{prefix}a = {} m with {prefix}e = {}: perigee radius {rp:.1} m is below the Earth's radius R_e = {r_e} m",
+                self.a, self.e
+            ));
+        }
+        if !(0.0..=std::f64::consts::PI).contains(&self.i) {
+            return Err(format!("{prefix}i = {} rad must lie in [0, pi]", self.i));
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -134,7 +134,9 @@ impl HybridLqr {
                         let e_vec = v_c.cross(&h_vec) / mu - r_c / r;
                         (h * h / mu, e_vec.norm())
                     }
-                    Eq16Reading::Nominal => (self.nominal.a * (1.0 - self.nominal.e.powi(2)), self.nominal.e),
+                    Eq16Reading::Nominal => {
+                        (self.nominal.el.a * (1.0 - self.nominal.el.e.powi(2)), self.nominal.el.e)
+                    }
                 };
                 // Eq. 16a–b; the angle is re-normalized so cos²θ + sin²θ = 1 when l, e are nominal.
                 let (c, s) = ((l - r) / (e * r), l * r_c.dot(v_c) / (e * h * r));

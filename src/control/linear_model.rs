@@ -2,59 +2,49 @@
 //! along the chief's Keplerian orbit (paper 2, eq. 10a, 11; Sec. 4.1).
 
 use crate::astro::hill_frame::HillFrame;
-use crate::astro::kepler::{self, Elements};
+use crate::astro::kepler::{self, Elements, InitialElements};
 use crate::astro::lorentz;
 use crate::astro::magnetic_field::{Dipole, DipoleParams};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
-/// The chief's nominal (Keplerian) orbit: elements at t = 0 with mean anomaly M0.
+/// The chief's nominal (Keplerian) orbit: the elements at t = 0 and μ.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KeplerOrbit {
     /// Gravitational parameter [m³/s²].
     pub mu: f64,
-    /// Semimajor axis [m].
-    pub a: f64,
-    /// Eccentricity (0 for the circular-reference controller).
-    pub e: f64,
-    /// Inclination [rad].
-    pub i: f64,
-    /// RAAN [rad].
-    pub raan: f64,
-    /// Argument of perigee [rad].
-    pub argp: f64,
-    /// Mean anomaly at t = 0 [rad].
-    pub m0: f64,
+    /// Elements at t = 0 (e = 0 for the circular-reference controller).
+    pub el: InitialElements,
 }
 
 impl KeplerOrbit {
     /// Mean motion n = sqrt(μ/a³).
     pub fn mean_motion(&self) -> f64 {
-        kepler::mean_motion(self.mu, self.a)
+        kepler::mean_motion(self.mu, self.el.a)
     }
 
     /// Orbital period [s].
     pub fn period(&self) -> f64 {
-        kepler::period(self.mu, self.a)
+        kepler::period(self.mu, self.el.a)
     }
 
     /// Time of perigee passage t0 = −M0/n [s] (paper 2, Sec. 4.2 takes t0 = 0).
     pub fn perigee_time(&self) -> f64 {
-        -self.m0 / self.mean_motion()
+        -self.el.m0 / self.mean_motion()
     }
 
     /// True anomaly at time t, by Kepler's equation.
     pub fn true_anomaly(&self, t: f64) -> f64 {
-        kepler::true_from_mean(self.m0 + self.mean_motion() * t, self.e)
+        kepler::true_from_mean(self.el.m0 + self.mean_motion() * t, self.el.e)
     }
 
     /// ECI position and velocity at time t (Kepler's equation solved, Sec. 4.1).
     pub fn state(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
         let el = Elements {
-            a: self.a,
-            e: self.e,
-            i: self.i,
-            raan: self.raan,
-            argp: self.argp,
+            a: self.el.a,
+            e: self.el.e,
+            i: self.el.i,
+            raan: self.el.raan,
+            argp: self.el.argp,
             nu: self.true_anomaly(t),
         };
         kepler::elements_to_state(self.mu, &el)
@@ -76,16 +66,16 @@ impl KeplerPropagator {
     pub fn new(orbit: KeplerOrbit) -> Self {
         Self {
             orbit,
-            c_gp: kepler::perifocal_to_eci(orbit.raan, orbit.i, orbit.argp),
+            c_gp: kepler::perifocal_to_eci(orbit.el.raan, orbit.el.i, orbit.el.argp),
             n: orbit.mean_motion(),
-            b: orbit.a * (1.0 - orbit.e * orbit.e).sqrt(),
+            b: orbit.el.a * (1.0 - orbit.el.e * orbit.el.e).sqrt(),
         }
     }
 
     /// ECI position and velocity at time t: r_P = (a(cos E − e), b sin E),
     /// v_P = n a / (1 − e cos E) (−sin E, (b/a) cos E).
     pub fn state(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let o = &self.orbit;
+        let o = &self.orbit.el;
         let (s, c) = kepler::eccentric_anomaly(o.m0 + self.n * t, o.e).sin_cos();
         let k = self.n * o.a / (1.0 - o.e * c);
         let r = self.c_gp * Vector3::new(o.a * (c - o.e), self.b * s, 0.0);
@@ -150,7 +140,10 @@ mod tests {
 
     #[test]
     fn propagator_matches_elements_to_state() {
-        let o = KeplerOrbit { mu: 3.986e14, a: 7.092e6, e: 0.1, i: 0.7, raan: 0.4, argp: 2.0, m0: 0.3 };
+        let o = KeplerOrbit {
+            mu: 3.986e14,
+            el: InitialElements { a: 7.092e6, e: 0.1, i: 0.7, raan: 0.4, argp: 2.0, m0: 0.3 },
+        };
         let p = KeplerPropagator::new(o);
         for k in 0..50 {
             let t = 137.0 * k as f64;

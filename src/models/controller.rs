@@ -1,9 +1,10 @@
 //! The Cartesian hybrid LQR controller (paper 2) as an FMU model: its variable table and the
 //! glue to [`crate::control::hybrid_lqr`]. The Riccati pass runs when initialization ends.
 
-use super::plant::ChiefOrbit;
+use super::plant::PAPER2_SEC42;
 use crate::analysis::gramian;
 use crate::astro::constants::{GravityParams, MU_EARTH, R_EARTH};
+use crate::astro::kepler::InitialElements as ChiefOrbit;
 use crate::astro::magnetic_field::DipoleParams;
 use crate::control::asymptotic_lqr::{AsymptoticLqr, MeanElementHybrid, MeanElementTracker, Scaling};
 use crate::control::hybrid_lqr::{
@@ -78,7 +79,7 @@ pub struct ControllerParams {
 impl Default for ControllerParams {
     fn default() -> Self {
         Self {
-            chief: ChiefOrbit::PAPER2_SEC42,
+            chief: PAPER2_SEC42,
             mu: MU_EARTH,
             field: DipoleParams::default(),
             reference: 1,
@@ -211,7 +212,7 @@ impl ControllerParams {
     /// The nominal Keplerian orbit of the chief.
     pub fn nominal_orbit(&self) -> KeplerOrbit {
         let c = &self.chief;
-        KeplerOrbit { mu: self.mu, a: c.a, e: c.e, i: c.i, raan: c.raan, argp: c.argp, m0: c.m0 }
+        KeplerOrbit { mu: self.mu, el: *c }
     }
 
     /// Orbital period of the nominal orbit [s].
@@ -267,7 +268,7 @@ impl ControllerParams {
         let nominal = self.nominal_orbit();
         let (orbit, reference) = if self.reference == 0 {
             (
-                KeplerOrbit { e: 0.0, ..nominal },
+                KeplerOrbit { el: ChiefOrbit { e: 0.0, ..nominal.el }, ..nominal },
                 Reference::Circular { r_pco: self.r_pco, alpha0: self.alpha0 },
             )
         } else {

@@ -1,7 +1,7 @@
 //! The formation plant as an FMU model: its variable table and the glue to [`crate::plant`].
 
 use crate::astro::constants::GravityParams;
-use crate::astro::kepler::{self, Elements};
+use crate::astro::kepler::{self, InitialElements as ChiefOrbit};
 use crate::astro::lorentz;
 use crate::astro::magnetic_field::DipoleParams;
 use crate::astro::mean_elements;
@@ -14,73 +14,15 @@ use crate::plant::{Plant, PlantInputs};
 use nalgebra::Vector3;
 use std::sync::OnceLock;
 
-/// Chief initial orbit: classical elements with the mean anomaly at the start time.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ChiefOrbit {
-    /// Semimajor axis [m].
-    pub a: f64,
-    /// Eccentricity [-].
-    pub e: f64,
-    /// Inclination [rad].
-    pub i: f64,
-    /// Right ascension of the ascending node [rad].
-    pub raan: f64,
-    /// Argument of perigee [rad].
-    pub argp: f64,
-    /// Mean anomaly at the start time [rad] (0: start at perigee, t0 = time of perigee passage).
-    pub m0: f64,
-}
-
-impl ChiefOrbit {
-    /// Paper 2, Sec. 4.2: a = 7092 km, e = 0.1, i = 0, ω = Ω = π/4, starting at perigee.
-    pub const PAPER2_SEC42: ChiefOrbit = ChiefOrbit {
-        a: 7.092e6,
-        e: 0.1,
-        i: 0.0,
-        raan: std::f64::consts::FRAC_PI_4,
-        argp: std::f64::consts::FRAC_PI_4,
-        m0: 0.0,
-    };
-
-    /// Classical elements at the start (Kepler's equation solved for the true anomaly).
-    pub fn elements(&self) -> Elements {
-        Elements {
-            a: self.a,
-            e: self.e,
-            i: self.i,
-            raan: self.raan,
-            argp: self.argp,
-            nu: kepler::true_from_mean(self.m0, self.e),
-        }
-    }
-
-    /// The nonsingular set [a, i, Ω, q1, q2, λ] of these elements (paper 1, Sec. II).
-    pub fn nonsingular(&self) -> mean_elements::Nonsingular {
-        let (q1, q2) = (self.e * self.argp.cos(), self.e * self.argp.sin());
-        mean_elements::nonsingular(self.a, self.i, self.raan, q1, q2, self.m0 + self.argp)
-    }
-
-    /// Checks the orbit is a bound ellipse above the Earth; errors name the variable.
-    pub fn validate(&self, prefix: &str, r_e: f64) -> Result<(), String> {
-        if !(0.0..1.0).contains(&self.e) {
-            return Err(format!("{prefix}e = {} is not an ellipse: 0 <= e < 1 is required", self.e));
-        }
-        if self.a.is_nan() || self.a <= 0.0 {
-            return Err(format!("{prefix}a = {} m must be positive", self.a));
-        }
-        let rp = self.a * (1.0 - self.e);
-        if rp <= r_e {
-            return Err(format!(
-                "{prefix}a = {} m with {prefix}e = {}: perigee radius {rp:.1} m is below the Earth's radius R_e = {r_e} m",
-                self.a, self.e
-            ));
-        }
-        if !(0.0..=std::f64::consts::PI).contains(&self.i) {
-            return Err(format!("{prefix}i = {} rad must lie in [0, pi]", self.i));
-        }
-        Ok(())
-    }
-}
+/// Paper 2, Sec. 4.2: a = 7092 km, e = 0.1, i = 0, ω = Ω = π/4, starting at perigee.
+pub const PAPER2_SEC42: ChiefOrbit = ChiefOrbit {
+    a: 7.092e6,
+    e: 0.1,
+    i: 0.0,
+    raan: std::f64::consts::FRAC_PI_4,
+    argp: std::f64::consts::FRAC_PI_4,
+    m0: 0.0,
+};
 
 /// Parameters of the plant FMU.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -114,7 +56,7 @@ pub struct PlantParams {
 impl Default for PlantParams {
     /// Paper 2, Sec. 4.2, the deputy on the 2 km elliptic PCO (eq. 14–15 at θ = 0).
     fn default() -> Self {
-        let chief = ChiefOrbit::PAPER2_SEC42;
+        let chief = PAPER2_SEC42;
         let gravity = GravityParams::default();
         let rp = chief.a * (1.0 - chief.e);
         let h = (gravity.mu * chief.a * (1.0 - chief.e * chief.e)).sqrt();
