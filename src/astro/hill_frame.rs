@@ -35,6 +35,13 @@ impl HillFrame {
         }
     }
 
+    /// C_HG alone (eq. 2a), without its rate.
+    pub fn rotation(r_c: &Vector3<f64>, v_c: &Vector3<f64>) -> Matrix3<f64> {
+        let e1 = r_c.normalize();
+        let e3 = r_c.cross(v_c).normalize();
+        Matrix3::from_rows(&[e1.transpose(), e3.cross(&e1).transpose(), e3.transpose()])
+    }
+
     /// Hill-frame relative state from the ECI one: ρ_H = C_HG ρ_G, ρ̇_H = Ċ_HG ρ_G + C_HG ρ̇_G (eq. 5).
     pub fn to_hill(&self, rho_g: &Vector3<f64>, rho_dot_g: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
         (self.c_hg * rho_g, self.c_hg_dot * rho_g + self.c_hg * rho_dot_g)
@@ -64,6 +71,7 @@ mod tests {
         let v = Vector3::new(-1.5e3, 6.9e3, 2.2e3);
         let f = HillFrame::new(&r, &v, &Vector3::zeros());
         assert!((f.c_hg * f.c_hg.transpose() - Matrix3::identity()).norm() < 1e-14);
+        assert!((HillFrame::rotation(&r, &v) - f.c_hg).norm() < 1e-14);
         // Propagate the Kepler motion a hair forward and backward to difference C_HG.
         let acc = |r: &Vector3<f64>| -mu / r.norm().powi(3) * r;
         let dt = 1e-3;

@@ -120,7 +120,7 @@ impl CartesianModel {
         let (r, v) = self.propagator.state(t);
         let b = self.field.field(t, &r);
         let v_rel = lorentz::relative_velocity(&self.field.omega_vec(), &r, &v);
-        let f_h = HillFrame::new(&r, &v, &Vector3::zeros()).c_hg * lorentz::acceleration(1.0, &v_rel, &b);
+        let f_h = HillFrame::rotation(&r, &v) * lorentz::acceleration(1.0, &v_rel, &b);
         Vector6::new(0.0, 0.0, 0.0, f_h.x, f_h.y, f_h.z)
     }
 }

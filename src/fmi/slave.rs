@@ -47,6 +47,7 @@ pub trait Slave: Send {
 /// The [`Slave`] over a concrete [`Model`].
 pub struct ModelSlave<M: Model> {
     model: M,
+    vars: &'static [Variable<M>],
     outputs_stale: bool,
     prepared: bool,
 }
@@ -54,11 +55,11 @@ pub struct ModelSlave<M: Model> {
 impl<M: Model> ModelSlave<M> {
     /// A fresh instance at the default values.
     pub fn new() -> Self {
-        Self { model: M::new(), outputs_stale: true, prepared: false }
+        Self { model: M::new(), vars: M::variables(), outputs_stale: true, prepared: false }
     }
 
-    fn var(vr: u32, ty: BaseType) -> Result<&'static Variable<M>, String> {
-        let v = M::variables().get(vr as usize).ok_or_else(|| format!("unknown value reference {vr}"))?;
+    fn var(&self, vr: u32, ty: BaseType) -> Result<&'static Variable<M>, String> {
+        let v = self.vars.get(vr as usize).ok_or_else(|| format!("unknown value reference {vr}"))?;
         if v.base_type() != ty {
             return Err(format!("value reference {vr} ({}) is a {:?}, not a {ty:?}", v.name, v.base_type()));
         }
@@ -105,7 +106,7 @@ impl<M: Model> Slave for ModelSlave<M> {
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
-        let v = Self::var(vr, BaseType::Real)?;
+        let v = self.var(vr, BaseType::Real)?;
         self.refresh();
         match v.kind {
             Kind::Real { get, index, .. } => Ok(get(&self.model, index)),
@@ -114,7 +115,7 @@ impl<M: Model> Slave for ModelSlave<M> {
     }
 
     fn set_real(&mut self, vr: u32, value: f64, scope: SetScope) -> Result<(), String> {
-        let v = Self::var(vr, BaseType::Real)?;
+        let v = self.var(vr, BaseType::Real)?;
         Self::check_settable(v, scope)?;
         if !value.is_finite() {
             return Err(format!("{} = {value} refused: not a finite number", v.name));
@@ -130,7 +131,7 @@ impl<M: Model> Slave for ModelSlave<M> {
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
         self.refresh();
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match Self::var(*vr, BaseType::Real)?.kind {
+            match self.var(*vr, BaseType::Real)?.kind {
                 Kind::Real { get, index, .. } => *o = get(&self.model, index),
                 _ => unreachable!("type checked"),
             }
@@ -146,7 +147,7 @@ impl<M: Model> Slave for ModelSlave<M> {
     }
 
     fn get_int(&mut self, vr: u32, ty: BaseType) -> Result<i64, String> {
-        let v = Self::var(vr, ty)?;
+        let v = self.var(vr, ty)?;
         self.refresh();
         match v.kind {
             Kind::Integer { get, .. } | Kind::Boolean { get, .. } => Ok(get(&self.model)),
@@ -155,7 +156,7 @@ impl<M: Model> Slave for ModelSlave<M> {
     }
 
     fn set_int(&mut self, vr: u32, value: i64, ty: BaseType, scope: SetScope) -> Result<(), String> {
-        let v = Self::var(vr, ty)?;
+        let v = self.var(vr, ty)?;
         Self::check_settable(v, scope)?;
         match v.kind {
             Kind::Integer { set: Some(set), .. } | Kind::Boolean { set: Some(set), .. } => {

@@ -69,21 +69,38 @@ impl Forces {
 
     /// Lorentz acceleration on the deputy at (t, r_d, v_d) for specific charge q̂ (eq. 9a).
     pub fn lorentz(&self, t: f64, q_m: f64, r_d: &Vector3<f64>, v_d: &Vector3<f64>) -> Vector3<f64> {
+        self.lorentz_with_axis(&self.field.axis_eci(t), q_m, r_d, v_d)
+    }
+
+    /// As [`Forces::lorentz`], for the dipole axis m̂(t) already computed.
+    fn lorentz_with_axis(
+        &self,
+        axis: &Vector3<f64>,
+        q_m: f64,
+        r_d: &Vector3<f64>,
+        v_d: &Vector3<f64>,
+    ) -> Vector3<f64> {
         if !self.lorentz || q_m == 0.0 {
             return Vector3::zeros();
         }
-        let b = self.field.field(t, r_d);
+        let b = self.field.params.field_with_axis(axis, r_d);
         let v_rel = lorentz::relative_velocity(&self.field.omega_vec(), r_d, v_d);
         lorentz::acceleration(q_m, &v_rel, &b)
     }
 
     /// Time derivative of the state (eq. 6a and eq. 7 with f_ct from eq. 9a), q̂ held constant.
     pub fn derivative(&self, t: f64, q_m: f64, x: &State) -> State {
+        self.derivative_with_axis(&self.field.axis_eci(t), q_m, x)
+    }
+
+    /// As [`Forces::derivative`], for the dipole axis m̂(t) already computed (RK4's two midpoint
+    /// stages share it).
+    pub fn derivative_with_axis(&self, axis: &Vector3<f64>, q_m: f64, x: &State) -> State {
         let (r_c, v_c, rho, rho_dot) = split(x);
         let r_d = r_c + rho;
         let v_d = v_c + rho_dot;
         let a_c = self.gravity(&r_c);
-        let a_rel = self.gravity(&r_d) - a_c + self.lorentz(t, q_m, &r_d, &v_d);
+        let a_rel = self.gravity(&r_d) - a_c + self.lorentz_with_axis(axis, q_m, &r_d, &v_d);
         join(&v_c, &a_c, &rho_dot, &a_rel)
     }
 }
