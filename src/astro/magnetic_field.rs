@@ -47,6 +47,27 @@ impl Default for DipoleParams {
 }
 
 impl DipoleParams {
+    /// Checks the parameters are usable; errors name the FMU variable.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("omega_E", self.omega_e),
+            ("dipole_coelevation", self.coelevation),
+            ("dipole_longitude", self.east_longitude),
+            ("greenwich_angle0", self.greenwich0),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("{name} = {v} must be finite"));
+            }
+        }
+        if self.b0.is_nan() || self.b0 < 0.0 {
+            return Err(format!("B0 = {} T must be non-negative", self.b0));
+        }
+        if self.r_ref.is_nan() || self.r_ref <= 0.0 {
+            return Err(format!("R_B = {} m must be positive", self.r_ref));
+        }
+        Ok(())
+    }
+
     /// Dipole axis m̂ in ECI at time t: the Earth-fixed axis rotated by the Greenwich angle
     /// θ_g = θ_g0 + ω_E t about the ECI 3-axis.
     pub fn axis_eci(&self, t: f64) -> Vector3<f64> {

@@ -206,24 +206,33 @@ impl MeanElementHybrid {
             q: Matrix6::identity() * q,
             r,
         };
-        let me = Self { model, d, r, r_k, impulses, t_f, riccati: super::riccati::HybridRiccati::empty() };
+        let imp = |t: f64| Self::impulse_problem_of(&model, &d, r_k, t);
         let riccati = super::riccati::HybridRiccati::solve(
             &cont,
-            &|t| me.impulse_problem(t),
+            &imp,
             &Matrix6::zeros(),
-            &me.impulses,
+            &impulses,
             t_f,
             grid.step,
             grid.store_every,
         );
-        Self { riccati, ..me }
+        Self { model, d, r, r_k, impulses, t_f, riccati }
     }
 
-    /// The impulse problem at t_k: x_s⁺ = x_s⁻ + D B(z̄_r(t_k)) ν.
+    /// The impulse problem at t_k: x_s⁺ = x_s⁻ + D B(z̄_r(t_k)) ν, Q_k = 0, R_k = r_k·1.
+    fn impulse_problem_of(
+        model: &MeanElementModel,
+        d: &Vector6<f64>,
+        r_k: f64,
+        t: f64,
+    ) -> super::riccati::ImpulseProblem {
+        let b = Matrix6::from_diagonal(d)
+            * super::mean_element_model::gauss(model.gravity.mu, &model.reference(t));
+        super::riccati::ImpulseProblem { b, q: Matrix6::zeros(), r: nalgebra::Matrix3::identity() * r_k }
+    }
+
     fn impulse_problem(&self, t: f64) -> super::riccati::ImpulseProblem {
-        let b = Matrix6::from_diagonal(&self.d)
-            * super::mean_element_model::gauss(self.model.gravity.mu, &self.model.reference(t));
-        super::riccati::ImpulseProblem { b, q: Matrix6::zeros(), r: nalgebra::Matrix3::identity() * self.r_k }
+        Self::impulse_problem_of(&self.model, &self.d, self.r_k, t)
     }
 
     /// u = −R⁻¹ B̃ᵀ(t) P(t) x (eq. 22), with P(t⁺) at an impulse time.

@@ -166,11 +166,6 @@ impl HybridRiccati {
         HybridRiccati { segments, p0_minus, t_f }
     }
 
-    /// A placeholder with no solution (filled by [`HybridRiccati::solve`]).
-    pub fn empty() -> Self {
-        HybridRiccati { segments: vec![], p0_minus: None, t_f: 0.0 }
-    }
-
     /// P at time t (cubic Hermite between nodes); at an impulse time, `side` picks P(t⁻) or P(t⁺).
     pub fn p(&self, t: f64, side: Side) -> Matrix6<f64> {
         if t <= 0.0

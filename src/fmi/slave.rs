@@ -48,6 +48,8 @@ pub trait Slave: Send {
 pub struct ModelSlave<M: Model> {
     model: M,
     vars: &'static [Variable<M>],
+    /// The modelDescription's GUID (stamped into every state; computed once per instance).
+    guid: std::sync::Arc<str>,
     outputs_stale: bool,
     prepared: bool,
 }
@@ -55,7 +57,11 @@ pub struct ModelSlave<M: Model> {
 impl<M: Model> ModelSlave<M> {
     /// A fresh instance at the default values.
     pub fn new() -> Self {
-        Self { model: M::new(), vars: M::variables(), outputs_stale: true, prepared: false }
+        Self::with_guid(model_description::guid::<M>().into())
+    }
+
+    fn with_guid(guid: std::sync::Arc<str>) -> Self {
+        Self { model: M::new(), vars: M::variables(), guid, outputs_stale: true, prepared: false }
     }
 
     fn var(&self, vr: u32, ty: BaseType) -> Result<&'static Variable<M>, String> {
@@ -185,7 +191,7 @@ impl<M: Model> Slave for ModelSlave<M> {
     }
 
     fn reset(&mut self) {
-        *self = Self::new();
+        *self = Self::with_guid(self.guid.clone());
     }
 
     fn save(&self) -> Vec<u8> {
@@ -193,7 +199,7 @@ impl<M: Model> Slave for ModelSlave<M> {
         w.buf.extend_from_slice(Self::MAGIC);
         w.u32(Self::FORMAT_VERSION);
         w.str(M::IDENTIFIER);
-        w.str(&model_description::guid::<M>());
+        w.str(&self.guid);
         w.bool(self.prepared);
         for v in M::variables().iter().filter(|v| v.causality != Causality::Output) {
             match v.kind {
@@ -228,10 +234,10 @@ impl<M: Model> Slave for ModelSlave<M> {
         }
         let id = r.str()?;
         let guid = r.str()?;
-        if id != M::IDENTIFIER || guid != model_description::guid::<M>() {
+        if id != M::IDENTIFIER || *guid != *self.guid {
             return Err(format!("FMU state belongs to {id} {guid}, not to this {}", M::IDENTIFIER));
         }
-        let mut fresh = Self::new();
+        let mut fresh = Self::with_guid(self.guid.clone());
         fresh.prepared = r.bool()?;
         for v in M::variables().iter().filter(|v| v.causality != Causality::Output) {
             match v.kind {

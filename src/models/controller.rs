@@ -143,6 +143,22 @@ impl ControllerParams {
                 return Err(format!("{name} = {v} must be non-negative"));
             }
         }
+        if !(0..=1000).contains(&self.impulses_per_orbit) {
+            return Err(format!("impulses_per_orbit = {} must lie in 0..=1000", self.impulses_per_orbit));
+        }
+        if !(1..=1_000_000).contains(&self.riccati_store_every) {
+            return Err(format!(
+                "riccati_store_every = {} must lie in 1..=1000000",
+                self.riccati_store_every
+            ));
+        }
+        if self.horizon_orbits * self.period() / self.riccati_step > 1e8 {
+            return Err(format!(
+                "riccati_step = {} s is too small for the horizon (over 1e8 steps)",
+                self.riccati_step
+            ));
+        }
+        self.field.validate()?;
         if !(0..=1).contains(&self.formulation) {
             return Err(format!(
                 "formulation = {} must be 0 (Cartesian, paper 2) or 1 (mean elements, paper 1)",
@@ -172,9 +188,6 @@ impl ControllerParams {
             if self.impulses_per_orbit > 0 && (self.me_r_k.is_nan() || self.me_r_k <= 0.0) {
                 return Err(format!("me_R_k = {} must be positive", self.me_r_k));
             }
-            if !(0..=1000).contains(&self.impulses_per_orbit) {
-                return Err(format!("impulses_per_orbit = {} must lie in 0..=1000", self.impulses_per_orbit));
-            }
             return Ok(());
         }
         if !(0..=1).contains(&self.reference) {
@@ -190,21 +203,6 @@ impl ControllerParams {
             return Err(
                 "chief_e = 0 with reference = 1: eq. 16 divides by e; use the circular reference".into()
             );
-        }
-        if !(0..=1000).contains(&self.impulses_per_orbit) {
-            return Err(format!("impulses_per_orbit = {} must lie in 0..=1000", self.impulses_per_orbit));
-        }
-        if !(1..=1_000_000).contains(&self.riccati_store_every) {
-            return Err(format!(
-                "riccati_store_every = {} must lie in 1..=1000000",
-                self.riccati_store_every
-            ));
-        }
-        if self.horizon_orbits * self.period() / self.riccati_step > 1e8 {
-            return Err(format!(
-                "riccati_step = {} s is too small for the horizon (over 1e8 steps)",
-                self.riccati_step
-            ));
         }
         Ok(())
     }
@@ -405,6 +403,15 @@ pub struct ControllerModel {
     cmd: Command,
 }
 
+impl super::HasField for ControllerModel {
+    fn field(&self) -> &DipoleParams {
+        &self.p.field
+    }
+    fn field_mut(&mut self) -> &mut DipoleParams {
+        &mut self.p.field
+    }
+}
+
 impl ControllerModel {
     fn quad(m: &Matrix6<f64>, e: &Vector6<f64>) -> f64 {
         (e.transpose() * m * e)[0]
@@ -496,19 +503,71 @@ impl ControllerModel {
 fn table() -> Vec<Variable<ControllerModel>> {
     use Causality::{Input, Output, Parameter};
     let mut t = Table::<ControllerModel>::default();
-    t.real_param("chief_a", "m", "Chief nominal initial semimajor axis (B_ct orbit, Sec. 4.1)", None, None, |m, _| m.p.chief.a, |m, _, v| m.p.chief.a = v)
-        .real_param("chief_e", "1", "Chief nominal eccentricity (0 <= e < 1; the circular reference uses e = 0 in its model)", Some(0.0), Some(1.0), |m, _| m.p.chief.e, |m, _, v| m.p.chief.e = v)
-        .real_param("chief_i", "rad", "Chief nominal inclination", Some(0.0), Some(std::f64::consts::PI), |m, _| m.p.chief.i, |m, _, v| m.p.chief.i = v)
-        .real_param("chief_raan", "rad", "Chief nominal right ascension of the ascending node", None, None, |m, _| m.p.chief.raan, |m, _, v| m.p.chief.raan = v)
-        .real_param("chief_argp", "rad", "Chief nominal argument of perigee", None, None, |m, _| m.p.chief.argp, |m, _, v| m.p.chief.argp = v)
-        .real_param("chief_M0", "rad", "Chief nominal mean anomaly at t = 0 (0: t0 = 0 is the perigee passage)", None, None, |m, _| m.p.chief.m0, |m, _, v| m.p.chief.m0 = v)
-        .real_param("mu", "m3/s2", "Earth gravitational parameter", None, None, |m, _| m.p.mu, |m, _, v| m.p.mu = v)
-        .real_param("omega_E", "rad/s", "Earth rotation rate", None, None, |m, _| m.p.field.omega_e, |m, _, v| m.p.field.omega_e = v)
-        .real_param("B0", "T", "Dipole field strength on the reference sphere (default DGRF 1975)", None, None, |m, _| m.p.field.b0, |m, _, v| m.p.field.b0 = v)
-        .real_param("R_B", "m", "Reference radius of the dipole field", None, None, |m, _| m.p.field.r_ref, |m, _, v| m.p.field.r_ref = v)
-        .real_param("dipole_coelevation", "rad", "Coelevation of the (southern-pointing) dipole axis, Earth-fixed", None, None, |m, _| m.p.field.coelevation, |m, _, v| m.p.field.coelevation = v)
-        .real_param("dipole_longitude", "rad", "East longitude of the dipole axis, Earth-fixed", None, None, |m, _| m.p.field.east_longitude, |m, _, v| m.p.field.east_longitude = v)
-        .real_param("greenwich_angle0", "rad", "Greenwich sidereal angle at t = 0", None, None, |m, _| m.p.field.greenwich0, |m, _, v| m.p.field.greenwich0 = v)
+    t.real_param(
+        "chief_a",
+        "m",
+        "Chief nominal initial semimajor axis (B_ct orbit, Sec. 4.1)",
+        None,
+        None,
+        |m, _| m.p.chief.a,
+        |m, _, v| m.p.chief.a = v,
+    )
+    .real_param(
+        "chief_e",
+        "1",
+        "Chief nominal eccentricity (0 <= e < 1; the circular reference uses e = 0 in its model)",
+        Some(0.0),
+        Some(1.0),
+        |m, _| m.p.chief.e,
+        |m, _, v| m.p.chief.e = v,
+    )
+    .real_param(
+        "chief_i",
+        "rad",
+        "Chief nominal inclination",
+        Some(0.0),
+        Some(std::f64::consts::PI),
+        |m, _| m.p.chief.i,
+        |m, _, v| m.p.chief.i = v,
+    )
+    .real_param(
+        "chief_raan",
+        "rad",
+        "Chief nominal right ascension of the ascending node",
+        None,
+        None,
+        |m, _| m.p.chief.raan,
+        |m, _, v| m.p.chief.raan = v,
+    )
+    .real_param(
+        "chief_argp",
+        "rad",
+        "Chief nominal argument of perigee",
+        None,
+        None,
+        |m, _| m.p.chief.argp,
+        |m, _, v| m.p.chief.argp = v,
+    )
+    .real_param(
+        "chief_M0",
+        "rad",
+        "Chief nominal mean anomaly at t = 0 (0: t0 = 0 is the perigee passage)",
+        None,
+        None,
+        |m, _| m.p.chief.m0,
+        |m, _, v| m.p.chief.m0 = v,
+    )
+    .real_param(
+        "mu",
+        "m3/s2",
+        "Earth gravitational parameter",
+        None,
+        None,
+        |m, _| m.p.mu,
+        |m, _, v| m.p.mu = v,
+    );
+    super::field_parameters(&mut t);
+    t
         .integer("reference", "Reference orbit: 0 = circular PCO (eq. 12-13, HCW model with e = 0), 1 = elliptic PCO (eq. 14-16)", Parameter, Some(0), Some(1), |m| m.p.reference, Some(|m, v| m.p.reference = v))
         .integer("eq16_reading", "Eq. 16 reading: 0 = l, e osculating from the measured chief state; 1 = l, e of the nominal elements", Parameter, Some(0), Some(1), |m| m.p.eq16_reading, Some(|m, v| m.p.eq16_reading = v))
         .real_param("R_pco", "m", "Radius of the projected circular orbit", None, None, |m, _| m.p.r_pco, |m, _, v| m.p.r_pco = v)

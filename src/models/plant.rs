@@ -82,12 +82,10 @@ impl PlantParams {
     /// Validates every parameter; the error names the variable.
     pub fn validate(&self) -> Result<(), String> {
         let g = &self.gravity;
-        let f = &self.field;
+        self.field.validate()?;
         for (name, v, ok) in [
             ("mu", g.mu, g.mu > 0.0),
             ("R_e", g.r_e, g.r_e > 0.0),
-            ("B0", f.b0, f.b0 >= 0.0),
-            ("R_B", f.r_ref, f.r_ref > 0.0),
             ("rk4_step", self.rk4_step, self.rk4_step >= 1e-6),
             ("rel_tol", self.rel_tol, self.rel_tol > 0.0),
             ("abs_tol", self.abs_tol, self.abs_tol > 0.0),
@@ -167,6 +165,15 @@ pub struct PlantModel {
     out: Outputs,
 }
 
+impl super::HasField for PlantModel {
+    fn field(&self) -> &DipoleParams {
+        &self.p.field
+    }
+    fn field_mut(&mut self) -> &mut DipoleParams {
+        &mut self.p.field
+    }
+}
+
 impl PlantModel {
     /// Chief osculating [a, e, i, Ω, ω, θ], computed on demand (few masters read them).
     fn osculating(&self) -> [f64; 6] {
@@ -189,13 +196,9 @@ fn table() -> Vec<Variable<PlantModel>> {
         .real_vec3("deputy_rhodot0", "m/s", "Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b)", Parameter, false, |m, k| m.p.rho_dot0[k], Some(|m, k, v| m.p.rho_dot0[k] = v))
         .real_param("mu", "m3/s2", "Earth gravitational parameter", None, None, |m, _| m.p.gravity.mu, |m, _, v| m.p.gravity.mu = v)
         .real_param("R_e", "m", "Earth equatorial radius (J2 reference radius and surface for the perigee check)", None, None, |m, _| m.p.gravity.r_e, |m, _, v| m.p.gravity.r_e = v)
-        .real_param("J2", "1", "Second zonal harmonic of the Earth's gravity field", None, None, |m, _| m.p.gravity.j2, |m, _, v| m.p.gravity.j2 = v)
-        .real_param("omega_E", "rad/s", "Earth rotation rate (field co-rotation and v_rel = v - omega_E x r)", None, None, |m, _| m.p.field.omega_e, |m, _, v| m.p.field.omega_e = v)
-        .real_param("B0", "T", "Dipole field strength at the magnetic equator on the reference sphere (default DGRF 1975: 30696 nT)", None, None, |m, _| m.p.field.b0, |m, _, v| m.p.field.b0 = v)
-        .real_param("R_B", "m", "Reference radius of the dipole field (IGRF: 6371.2 km)", None, None, |m, _| m.p.field.r_ref, |m, _, v| m.p.field.r_ref = v)
-        .real_param("dipole_coelevation", "rad", "Coelevation of the dipole axis (southern-pointing, direction of g11, h11, g10) in the Earth-fixed frame (DGRF 1975: 168.7 deg)", None, None, |m, _| m.p.field.coelevation, |m, _, v| m.p.field.coelevation = v)
-        .real_param("dipole_longitude", "rad", "East longitude of the dipole axis in the Earth-fixed frame (DGRF 1975: 109.5 deg)", None, None, |m, _| m.p.field.east_longitude, |m, _, v| m.p.field.east_longitude = v)
-        .real_param("greenwich_angle0", "rad", "Greenwich sidereal angle at t = 0", None, None, |m, _| m.p.field.greenwich0, |m, _, v| m.p.field.greenwich0 = v)
+        .real_param("J2", "1", "Second zonal harmonic of the Earth's gravity field", None, None, |m, _| m.p.gravity.j2, |m, _, v| m.p.gravity.j2 = v);
+    super::field_parameters(&mut t);
+    t
         .boolean("chief_mean_elements", "The chief_* elements are Brouwer mean elements (first order, Schaub & Junkins App. F), converted to osculating at initialization", Parameter, |m| m.p.chief_mean as i64, Some(|m, v| m.p.chief_mean = v != 0))
         .boolean("enable_J2", "Include the J2 perturbation on chief and deputy", Parameter, |m| m.p.j2 as i64, Some(|m, v| m.p.j2 = v != 0))
         .boolean("enable_lorentz", "Include the Lorentz force on the charged deputy", Parameter, |m| m.p.lorentz as i64, Some(|m, v| m.p.lorentz = v != 0))

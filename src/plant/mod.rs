@@ -111,12 +111,6 @@ impl Plant {
         self.forces.field.field(self.t, &self.deputy().0)
     }
 
-    /// Lorentz acceleration on the deputy for specific charge q̂ [m/s²], ECI.
-    pub fn lorentz_acceleration(&self, q_m: f64) -> Vector3<f64> {
-        let (r_d, v_d) = self.deputy();
-        self.forces.lorentz(self.t, q_m, &r_d, &v_d)
-    }
-
     /// Applies an impulse Δv given in the Hill frame: ρ̇_H jumps by Δv (eq. 10b), i.e. the
     /// deputy's ECI velocity by C_GH Δv.
     pub fn apply_impulse(&mut self, dv_hill: &Vector3<f64>) {

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HybridLqrController" guid="{40d72828-a0b0-7811-de11-6f090bdc3cf6}" description="Cartesian hybrid LQR (Vatankhahghadim &amp; Damaren 2017): specific-charge command (Lorentz force) and impulsive thrusts tracking a circular or elliptic PCO" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HybridLqrController" guid="{23958c31-b8aa-7eea-219c-017cc9b56f8b}" description="Cartesian hybrid LQR (Vatankhahghadim &amp; Damaren 2017): specific-charge command (Lorentz force) and impulsive thrusts tracking a circular or elliptic PCO" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HybridLqrController" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -43,19 +43,19 @@
     <ScalarVariable name="mu" valueReference="6" description="Earth gravitational parameter" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3/s2" start="398600000000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="omega_E" valueReference="7" description="Earth rotation rate" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="omega_E" valueReference="7" description="Earth rotation rate (field co-rotation and v_rel = v - omega_E x r)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" start="7.2921159e-5"/>
     </ScalarVariable>
-    <ScalarVariable name="B0" valueReference="8" description="Dipole field strength on the reference sphere (default DGRF 1975)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="B0" valueReference="8" description="Dipole field strength at the magnetic equator on the reference sphere (default DGRF 1975: 30696 nT)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="T" start="3.0696e-5"/>
     </ScalarVariable>
-    <ScalarVariable name="R_B" valueReference="9" description="Reference radius of the dipole field" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="R_B" valueReference="9" description="Reference radius of the dipole field (IGRF: 6371.2 km)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="6371200.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dipole_coelevation" valueReference="10" description="Coelevation of the (southern-pointing) dipole axis, Earth-fixed" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dipole_coelevation" valueReference="10" description="Coelevation of the dipole axis (southern-pointing, direction of g11, h11, g10) in the Earth-fixed frame (DGRF 1975: 168.7 deg)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" start="2.9443704481144337"/>
     </ScalarVariable>
-    <ScalarVariable name="dipole_longitude" valueReference="11" description="East longitude of the dipole axis, Earth-fixed" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dipole_longitude" valueReference="11" description="East longitude of the dipole axis in the Earth-fixed frame (DGRF 1975: 109.5 deg)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" start="1.911135530933791"/>
     </ScalarVariable>
     <ScalarVariable name="greenwich_angle0" valueReference="12" description="Greenwich sidereal angle at t = 0" causality="parameter" variability="fixed" initial="exact">
