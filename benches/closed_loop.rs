@@ -17,15 +17,15 @@ fn vr<M: Model>(name: &str) -> u32 {
 
 fn main() {
     let p = ControllerParams::default();
+    let config = p.config().expect("the default parameters are valid");
     let t0 = Instant::now();
-    let lqr = p.design_cartesian();
+    let law = config.design(None).expect("the default design is finite");
     println!(
-        "Riccati pass, 10 orbits, RK4 {} s, stored every {} steps: {:.3} s, {} nodes, {:.2} MB",
+        "Riccati pass, 10 orbits, RK4 {} s, stored every {} steps: {:.3} s, {:.2} MB",
         p.riccati_step,
         p.riccati_store_every,
         t0.elapsed().as_secs_f64(),
-        lqr.riccati.nodes(),
-        lqr.riccati.memory_bytes() as f64 / 1e6
+        law.memory_bytes() as f64 / 1e6
     );
     for h in [0.1, 1.0] {
         let mut plant = ModelSlave::<PlantModel>::new(guid::<PlantModel>().into());
@@ -48,10 +48,10 @@ fn main() {
             vr::<PlantModel>("impulse_count"),
         );
         let started = Instant::now();
-        plant.initialize(0.0, &NoLog).unwrap();
-        ctrl.initialize(0.0, &NoLog).unwrap();
+        plant.initialize(0.0, None, &NoLog).unwrap();
+        ctrl.initialize(0.0, None, &NoLog).unwrap();
         let design = started.elapsed().as_secs_f64();
-        let stop = 10.0 * p.period();
+        let stop = 10.0 * config.period();
         let n = (stop / h).round() as usize;
         let (mut t, mut m, mut q, mut d, mut count) = (0.0, [0.0; 18], [0.0], [0.0; 3], [0]);
         let c_q = [c_q];

@@ -122,7 +122,7 @@ fn run() -> Result<(), String> {
         outputs.iter().map(|n| lookup(n).map(|(vr, v)| (vr, v.base_type()))).collect::<Result<_, _>>()?;
 
     let t0 = 0.0;
-    slave.initialize(t0, &NoLog).map_err(|e| e.to_string())?;
+    slave.initialize(t0, None, &NoLog).map_err(|e| e.to_string())?;
     let n = (stop / step).round() as u64;
 
     let stdout = std::io::stdout();

@@ -5,10 +5,11 @@ use lorentz_formation::astro::constants::MU_EARTH;
 use lorentz_formation::astro::kepler::InitialElements;
 use lorentz_formation::astro::magnetic_field::DipoleParams;
 use lorentz_formation::control::hybrid_lqr::{
-    Eq16Reading, HybridLqr, Reference, RiccatiGrid, Weights, impulse_times,
+    Eq16Reading, HybridLqr, Reference, RiccatiGrid, Weights, Window,
 };
 use lorentz_formation::control::linear_model::{CartesianModel, KeplerOrbit, b_ds};
 use lorentz_formation::control::riccati::Side;
+use lorentz_formation::control::schedule::impulse_times;
 use nalgebra::{Matrix3, Vector6};
 use std::f64::consts::FRAC_PI_4;
 
@@ -33,7 +34,8 @@ fn design(per_orbit: usize, orbits: f64, h: f64, store_every: usize) -> HybridLq
     let t_f = orbits * orbit.period();
     let impulses = impulse_times(per_orbit, 0.0, orbit.period(), t_f);
     let reference = Reference::Elliptic { r_pco: 2000.0, reading: Eq16Reading::Nominal };
-    HybridLqr::design(model, orbit, reference, weights, impulses, t_f, RiccatiGrid { step: h, store_every })
+    let window = Window { start: 0.0, end: t_f, impulses };
+    HybridLqr::design(model, orbit, reference, weights, window, RiccatiGrid { step: h, store_every })
 }
 
 /// Closes the loop on ė = A e + B_ct u (eq. 10a) with the jumps of eq. 10b, RK4 at step `dt`,

@@ -124,7 +124,7 @@ fn plant_measurement(params: &BTreeMap<String, f64>) -> BTreeMap<String, f64> {
     let (files, mut s) = model("FormationPlant");
     let vars = variables(&files.fmi2_xml);
     set_values(s.as_mut(), &vars, params);
-    s.initialize(0.0, &NoLog).unwrap();
+    s.initialize(0.0, None, &NoLog).unwrap();
     let out = outputs(s.as_mut(), &vars);
     vars.iter()
         .filter(|v| v.causality == "output" && v.ty == BaseType::Real)
@@ -159,11 +159,11 @@ fn check(id: &str, configs: &[BTreeMap<String, f64>]) {
             if !initial {
                 // Step once with the base inputs, then set the (perturbed) inputs of this point.
                 set_values(s.as_mut(), &vars, base_inputs);
-                s.initialize(0.0, &NoLog).unwrap();
+                s.initialize(0.0, None, &NoLog).unwrap();
                 s.do_step(0.0, 1.0, &NoLog).unwrap();
             }
             set_values(s.as_mut(), &vars, &values);
-            s.initialize(0.0, &NoLog).unwrap();
+            s.initialize(0.0, None, &NoLog).unwrap();
             outputs(s.as_mut(), &vars)
         };
         let base = run(None);
@@ -263,7 +263,7 @@ fn declared_bounds_are_accepted() {
                     .collect();
                 values.insert(name.clone(), value);
                 set_values(s.as_mut(), &vars, &values);
-                let r = s.initialize(0.0, &NoLog);
+                let r = s.initialize(0.0, None, &NoLog);
                 assert!(
                     r.is_ok(),
                     "{}: {name} = {value} (declared {bound}) refused: {:?}",

@@ -1,5 +1,7 @@
 //! Physical constants and their defaults (paper 2, Sec. 2.2; NOTES.md for the field model).
 
+use super::{OutOfDomain, Quantity};
+
 /// Earth's gravitational parameter μ_e [m³/s²] (paper 2, below eq. 6).
 pub const MU_EARTH: f64 = 3.986e14;
 /// Earth's equatorial radius R_e [m] (paper 2, below eq. 8).
@@ -31,19 +33,25 @@ impl Default for GravityParams {
 pub const MAX_J2: f64 = 0.01;
 
 impl GravityParams {
-    /// μ and R_e positive and finite, |J2| at most [`MAX_J2`]; errors name the variable.
-    pub fn validate(&self) -> Result<(), String> {
-        for (name, v) in [("mu", self.mu), ("R_e", self.r_e)] {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(format!("{name} = {v:?} must be positive and finite"));
-            }
-        }
-        if self.j2.abs().is_nan() || self.j2.abs() > MAX_J2 {
-            return Err(format!(
-                "J2 = {:?} must lie in [-{MAX_J2}, {MAX_J2}] (the Earth's is 1.08e-3)",
-                self.j2
-            ));
-        }
-        Ok(())
+    /// μ and R_e positive and finite, |J2| at most [`MAX_J2`].
+    pub fn validate(&self) -> Result<(), OutOfDomain> {
+        OutOfDomain::check(
+            self.mu > 0.0 && self.mu.is_finite(),
+            Quantity::Mu,
+            self.mu,
+            "must be positive and finite",
+        )?;
+        OutOfDomain::check(
+            self.r_e > 0.0 && self.r_e.is_finite(),
+            Quantity::EquatorialRadius,
+            self.r_e,
+            "must be positive and finite",
+        )?;
+        OutOfDomain::check(
+            self.j2.abs() <= MAX_J2,
+            Quantity::J2,
+            self.j2,
+            &format!("must lie in [-{MAX_J2}, {MAX_J2}] (the Earth's is 1.08e-3)"),
+        )
     }
 }

@@ -1,5 +1,6 @@
 //! Classical orbital elements, Kepler's equation and the conversions to and from an ECI state.
 
+use super::{OutOfDomain, Quantity};
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::TAU;
 
@@ -207,30 +208,40 @@ impl InitialElements {
         crate::astro::mean_elements::nonsingular(self.a, self.i, self.raan, q1, q2, self.m0 + self.argp)
     }
 
-    /// Checks the orbit is a bound ellipse above the Earth (0 <= e <= [`MAX_ECCENTRICITY`]);
-    /// errors name the variable.
-    pub fn validate(&self, prefix: &str, r_e: f64) -> Result<(), String> {
-        let named = [("a", self.a), ("i", self.i), ("raan", self.raan), ("argp", self.argp), ("M0", self.m0)];
-        if let Some((name, v)) = named.iter().find(|(_, v)| !v.is_finite()) {
-            return Err(format!("{prefix}{name} = {v:?} must be finite"));
+    /// Checks the elements describe an ellipse whose perigee clears a sphere of radius `r_e`.
+    pub fn validate(&self, r_e: f64) -> Result<(), OutOfDomain> {
+        for (q, v) in [
+            (Quantity::SemimajorAxis, self.a),
+            (Quantity::Inclination, self.i),
+            (Quantity::Raan, self.raan),
+            (Quantity::ArgPerigee, self.argp),
+            (Quantity::MeanAnomaly, self.m0),
+        ] {
+            OutOfDomain::check(v.is_finite(), q, v, "must be finite")?;
         }
-        if !(0.0..1.0).contains(&self.e) {
-            return Err(format!("{prefix}e = {} is not an ellipse: 0 <= e < 1 is required", self.e));
-        }
-        if self.a.is_nan() || self.a <= 0.0 {
-            return Err(format!("{prefix}a = {} m must be positive", self.a));
-        }
+        OutOfDomain::check(
+            (0.0..1.0).contains(&self.e),
+            Quantity::Eccentricity,
+            self.e,
+            "is not an ellipse: 0 <= e < 1 is required",
+        )?;
+        OutOfDomain::check(self.a > 0.0, Quantity::SemimajorAxis, self.a, "must be positive")?;
         let rp = self.a * (1.0 - self.e);
-        if rp <= r_e {
-            return Err(format!(
-                "{prefix}a = {} m with {prefix}e = {}: perigee radius {rp:.1} m is below the Earth's radius R_e = {r_e} m",
+        OutOfDomain::check(
+            rp > r_e,
+            Quantity::PerigeeRadius,
+            rp,
+            &format!(
+                "m is below the Earth's equatorial radius R_e = {r_e} m (a = {} m, e = {})",
                 self.a, self.e
-            ));
-        }
-        if !(0.0..=std::f64::consts::PI).contains(&self.i) {
-            return Err(format!("{prefix}i = {} rad must lie in [0, pi]", self.i));
-        }
-        Ok(())
+            ),
+        )?;
+        OutOfDomain::check(
+            (0.0..=std::f64::consts::PI).contains(&self.i),
+            Quantity::Inclination,
+            self.i,
+            "must lie in [0, pi] rad",
+        )
     }
 }
 

@@ -4,6 +4,7 @@
 //! into the southern hemisphere (direction of the IGRF terms (g11, h11, g10)), so that at the
 //! magnetic equator B = B0 (R_B/r)³ points north and at the magnetic poles |B| = 2 B0 (R_B/r)³.
 
+use super::{OutOfDomain, Quantity};
 use nalgebra::Vector3;
 
 /// Dipole strength B0 [T] of DGRF 1975 (g10 = −30100 nT, g11 = −2013 nT, h11 = 5675 nT).
@@ -47,25 +48,28 @@ impl Default for DipoleParams {
 }
 
 impl DipoleParams {
-    /// Checks the parameters are usable; errors name the FMU variable.
-    pub fn validate(&self) -> Result<(), String> {
-        for (name, v) in [
-            ("omega_E", self.omega_e),
-            ("dipole_coelevation", self.coelevation),
-            ("dipole_longitude", self.east_longitude),
-            ("greenwich_angle0", self.greenwich0),
+    /// Checks the parameters are usable: angles and rate finite, B0 ≥ 0, reference radius > 0.
+    pub fn validate(&self) -> Result<(), OutOfDomain> {
+        for (q, v) in [
+            (Quantity::EarthRotationRate, self.omega_e),
+            (Quantity::DipoleCoelevation, self.coelevation),
+            (Quantity::DipoleLongitude, self.east_longitude),
+            (Quantity::GreenwichAngle, self.greenwich0),
         ] {
-            if !v.is_finite() {
-                return Err(format!("{name} = {v:?} must be finite"));
-            }
+            OutOfDomain::check(v.is_finite(), q, v, "must be finite")?;
         }
-        if self.b0.is_nan() || self.b0 < 0.0 {
-            return Err(format!("B0 = {} T must be non-negative", self.b0));
-        }
-        if self.r_ref.is_nan() || self.r_ref <= 0.0 {
-            return Err(format!("R_B = {} m must be positive", self.r_ref));
-        }
-        Ok(())
+        OutOfDomain::check(
+            self.b0 >= 0.0 && self.b0.is_finite(),
+            Quantity::FieldStrength,
+            self.b0,
+            "must be non-negative and finite",
+        )?;
+        OutOfDomain::check(
+            self.r_ref > 0.0 && self.r_ref.is_finite(),
+            Quantity::FieldRadius,
+            self.r_ref,
+            "must be positive and finite",
+        )
     }
 
     /// Dipole axis m̂ in ECI at time t: the Earth-fixed axis rotated by the Greenwich angle

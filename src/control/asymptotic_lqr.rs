@@ -175,48 +175,47 @@ pub struct MeanElementHybrid {
     pub r: f64,
     /// Impulse input weight R_k (R_k = r_k·1).
     pub r_k: f64,
-    /// Impulse times, sorted.
+    /// Start of the design window [s].
+    pub start: f64,
+    /// Impulse times, sorted, in [start, t_f).
     pub impulses: Vec<f64>,
-    /// Horizon [s].
+    /// Horizon end [s].
     pub t_f: f64,
-    /// Stored P(t) in the scaled coordinates.
+    /// Stored P(t − start) in the scaled coordinates.
     pub riccati: super::riccati::HybridRiccati,
 }
 
 impl MeanElementHybrid {
-    /// Designs the law: Q = q·1 on the scaled state, R = r, R_k = r_k·1.
-    #[allow(clippy::too_many_arguments)]
+    /// Designs the law over `window`: Q = q·1 on the scaled state, R = r, R_k = r_k·1.
     pub fn design(
         model: MeanElementModel,
         scaling: Scaling,
-        q: f64,
-        r: f64,
-        r_k: f64,
-        impulses: Vec<f64>,
-        t_f: f64,
+        [q, r, r_k]: [f64; 3],
+        window: super::hybrid_lqr::Window,
         grid: super::hybrid_lqr::RiccatiGrid,
     ) -> Self {
+        let start = window.start;
         let d = scaling.diagonal(model.z0[0]);
         let dm = Matrix6::from_diagonal(&d);
         let dinv = Matrix6::from_diagonal(&d.map(|x| 1.0 / x));
-        let b = |t: f64| dm * model.b_tilde(t);
+        let b = |tau: f64| dm * model.b_tilde(start + tau);
         let cont = super::riccati::ContinuousProblem {
             a: dm * model.a_tilde() * dinv,
             b: &b,
             q: Matrix6::identity() * q,
             r,
         };
-        let imp = |t: f64| Self::impulse_problem_of(&model, &d, r_k, t);
+        let imp = |tau: f64| Self::impulse_problem_of(&model, &d, r_k, start + tau);
         let riccati = super::riccati::HybridRiccati::solve(
             &cont,
             &imp,
             &Matrix6::zeros(),
-            &impulses,
-            t_f,
+            &window.relative_impulses(),
+            window.end - start,
             grid.step,
             grid.store_every,
         );
-        Self { model, d, r, r_k, impulses, t_f, riccati }
+        Self { model, d, r, r_k, start, impulses: window.impulses, t_f: window.end, riccati }
     }
 
     /// The impulse problem at t_k: x_s⁺ = x_s⁻ + D B(z̄_r(t_k)) ν, Q_k = 0, R_k = r_k·1.
@@ -238,14 +237,16 @@ impl MeanElementHybrid {
     /// u = −R⁻¹ B̃ᵀ(t) P(t) x (eq. 22), with P(t⁺) at an impulse time.
     pub fn charge(&self, t: f64, x: &Vector6<f64>) -> f64 {
         let b = Matrix6::from_diagonal(&self.d) * self.model.b_tilde(t);
-        -(b.transpose() * self.riccati.p(t, super::riccati::Side::After) * x.component_mul(&self.d))[0]
+        -(b.transpose()
+            * self.riccati.p(t - self.start, super::riccati::Side::After)
+            * x.component_mul(&self.d))[0]
             / self.r
     }
 
     /// ν_k = −R_k⁻¹ B_kᵀ [P(t_k⁻) − Q_k] x(t_k⁻) (eq. 23) in LVLH [m/s], and x(t_k⁺).
     pub fn impulse(&self, t_k: f64, x_minus: &Vector6<f64>) -> (nalgebra::Vector3<f64>, Vector6<f64>) {
         let imp = self.impulse_problem(t_k);
-        let p_plus = self.riccati.p(t_k, super::riccati::Side::After);
+        let p_plus = self.riccati.p(t_k - self.start, super::riccati::Side::After);
         let nu = imp.impulse(&p_plus, &x_minus.component_mul(&self.d));
         let b = super::mean_element_model::gauss(self.model.gravity.mu, &self.model.reference(t_k));
         (nu, x_minus + b * nu)

@@ -169,7 +169,7 @@ impl Instance {
     /// Before a get in initialization mode the model is prepared, so outputs are defined.
     pub fn prepare_for_get(&mut self) -> Result<(), ModelError> {
         if self.phase == Phase::Initialization {
-            self.slave.initialize(self.start_time, &self.sink)?;
+            self.slave.initialize(self.start_time, self.stop_time, &self.sink)?;
         }
         Ok(())
     }
@@ -178,7 +178,7 @@ impl Instance {
     /// when the importer uses it.
     pub fn exit_initialization(&mut self) -> Result<(), ModelError> {
         let t0 = self.start_time;
-        self.slave.initialize(t0, &self.sink)?;
+        self.slave.initialize(t0, self.stop_time, &self.sink)?;
         let events = self.event_mode_used || self.interface == Interface::ModelExchange;
         self.phase = if events { Phase::Event } else { Phase::Step };
         self.sink.log(Status::Ok, "logEvents", &format!("initialized at t = {t0} s"));

@@ -141,9 +141,14 @@ pub trait Model: Sized + Send + 'static {
     fn new() -> Self;
     /// The variable table (built once).
     fn variables() -> &'static [Variable<Self>];
-    /// Validates the parameters and prepares the run starting at `start_time`. Errors name the
-    /// offending variable.
-    fn initialize(&mut self, start_time: f64, log: &dyn Logger) -> Result<(), ModelError>;
+    /// Validates the parameters and prepares the run from `start_time` to `stop_time` (None: not
+    /// known). Errors name the offending variable.
+    fn initialize(
+        &mut self,
+        start_time: f64,
+        stop_time: Option<f64>,
+        log: &dyn Logger,
+    ) -> Result<(), ModelError>;
     /// Advances from t to t + h with the current inputs; the outputs of t are current when it is called.
     fn do_step(&mut self, t: f64, h: f64, log: &dyn Logger) -> Result<(), ModelError>;
     /// Recomputes outputs after inputs or the state changed (called lazily before a get).

@@ -41,7 +41,12 @@ pub trait Slave: Send {
         scope: SetScope,
     ) -> Result<(), ModelError>;
     /// Validates parameters and prepares the run (skipped when nothing changed since last time).
-    fn initialize(&mut self, start_time: f64, log: &dyn Logger) -> Result<(), ModelError>;
+    fn initialize(
+        &mut self,
+        start_time: f64,
+        stop_time: Option<f64>,
+        log: &dyn Logger,
+    ) -> Result<(), ModelError>;
     /// Advances one communication step.
     fn do_step(&mut self, t: f64, h: f64, log: &dyn Logger) -> Result<(), ModelError>;
     /// Event mode: acts on discrete inputs and events due now.
@@ -232,9 +237,14 @@ impl<M: Model> Slave for ModelSlave<M> {
         Ok(())
     }
 
-    fn initialize(&mut self, start_time: f64, log: &dyn Logger) -> Result<(), ModelError> {
+    fn initialize(
+        &mut self,
+        start_time: f64,
+        stop_time: Option<f64>,
+        log: &dyn Logger,
+    ) -> Result<(), ModelError> {
         if !self.prepared {
-            self.model.initialize(start_time, log)?;
+            self.model.initialize(start_time, stop_time, log)?;
             self.prepared = true;
             self.outputs_stale = true;
         }

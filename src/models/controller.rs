@@ -1,45 +1,45 @@
-//! The Cartesian hybrid LQR controller (paper 2) as an FMU model: its variable table and the
-//! glue to [`crate::control::hybrid_lqr`]. The Riccati pass runs when initialization ends.
+//! The hybrid LQR controller as an FMU model: its variable table, the checks that name its
+//! variables, and the glue to [`crate::control`] (design when initialization ends, the command at
+//! each communication point, the impulse bookkeeping and the cost of eq. 18).
 
-use super::plant::PAPER2_SEC42;
-use crate::analysis::gramian;
-use crate::astro::constants::{GravityParams, MU_EARTH, R_EARTH};
+use crate::astro::constants::GravityParams;
 use crate::astro::kepler::InitialElements as ChiefOrbit;
 use crate::astro::magnetic_field::DipoleParams;
-use crate::control::asymptotic_lqr::{AsymptoticLqr, MeanElementHybrid, MeanElementTracker, Scaling};
-use crate::control::hybrid_lqr::{
-    Eq16Reading, HybridLqr, Measurement, Reference, RiccatiGrid, Weights, impulse_times,
+use crate::control::asymptotic_lqr::Scaling;
+use crate::control::cost::HybridCost;
+use crate::control::design::{
+    ControllerConfig, DesignError, Formulation, HorizonMode, MAX_DESIGN_BYTES, MAX_DESIGN_ECCENTRICITY,
+    MAX_DESIGN_STEPS, MAX_PLAN_TIME, Plan,
 };
-use crate::control::linear_model::{CartesianModel, KeplerOrbit};
-use crate::control::mean_element_model::{MeanElementModel, synodic_orbits};
-use crate::control::riccati::HybridRiccati;
+use crate::control::hybrid_lqr::{
+    CartesianDesign, Eq16Reading, GramianWeights, Reference, RiccatiGrid, Weights,
+};
+use crate::control::law::{Command, Measurement};
+use crate::control::mean_element_law::MeanElementDesign;
+use crate::control::schedule::SAME_TIME;
 use crate::fmi::bytes::{ByteReader, ByteWriter};
 use crate::fmi::log::Logger;
 use crate::fmi::model::{Causality, DefaultExperiment, DiscreteUpdate, Feedthrough, Model, Table, Variable};
 use crate::fmi::status::ModelError;
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector6};
 use std::sync::OnceLock;
 
-/// Most RK4 steps one design may take (Riccati pass, Gramian): a few seconds on one core.
-pub const MAX_DESIGN_STEPS: f64 = 2e6;
-/// Largest nominal eccentricity the design accepts: above it the perigee passage is too short
-/// against the period for the Riccati pass (eq. 19a) to resolve within [`MAX_DESIGN_STEPS`].
-pub const MAX_DESIGN_ECCENTRICITY: f64 = 0.99;
-/// Most bytes one design may store (the Riccati solution).
-pub const MAX_DESIGN_BYTES: f64 = 1e9;
-
-/// Parameters of the controller FMU (defaults: paper 2 Sec. 4.2, 4-impulse hybrid, elliptic reference).
+/// The controller's parameters as its FMI variables carry them (formulation and option codes as
+/// Integers); [`ControllerParams::config`] checks them and makes the typed configuration.
+/// Defaults: paper 2 Sec. 4.2, 4-impulse hybrid, elliptic reference; paper 1's Table 1 weights.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerParams {
     /// The chief's nominal initial orbit.
     pub chief: ChiefOrbit,
-    /// Gravitational parameter [m³/s²].
-    pub mu: f64,
-    /// Field model used in B_ct.
+    /// Gravity constants: μ for both formulations, J2 and R_e of the mean-element map.
+    pub gravity: GravityParams,
+    /// Field model of the design.
     pub field: DipoleParams,
-    /// 0: circular reference (eq. 12–13, model with e = 0); 1: elliptic (eq. 14–16).
+    /// 0: Cartesian hybrid LQR (paper 2); 1: mean-element laws (paper 1).
+    pub formulation: i64,
+    /// 0: circular reference (eq. 12–13); 1: elliptic (eq. 14–16).
     pub reference: i64,
-    /// Eq. 16 reading: 0 osculating l, e of the measured chief; 1 nominal l, e.
+    /// Eq. 16 reading: 0 osculating, 1 nominal, 2 as printed.
     pub eq16_reading: i64,
     /// PCO radius [m].
     pub r_pco: f64,
@@ -51,6 +51,8 @@ pub struct ControllerParams {
     pub first_impulse: f64,
     /// Horizon t_f in orbital periods of the nominal orbit.
     pub horizon_orbits: f64,
+    /// 0 automatic, 1 fixed, 2 receding.
+    pub horizon_mode: i64,
     /// S = blockdiag(s_pos·1, s_vel·1).
     pub s: [f64; 2],
     /// Q_ct = blockdiag(q_pos·1, q_vel·1).
@@ -61,7 +63,7 @@ pub struct ControllerParams {
     pub q_ds: [f64; 2],
     /// R_ds = r·1.
     pub r_ds: f64,
-    /// Use Q_ct = g_ct Ξ_nz Ξ_nzᵀ, Q_ds = g_ds Ξ_z Ξ_zᵀ from the Gramian (Sec. 4.4) instead.
+    /// Use the Gramian weights of Sec. 4.4 instead of the Q blocks.
     pub gramian_weights: bool,
     /// g_ct, g_ds of the Gramian weights.
     pub gramian_scale: [f64; 2],
@@ -69,30 +71,27 @@ pub struct ControllerParams {
     pub gramian_orbits: f64,
     /// RK4 step of the backward Riccati pass [s].
     pub riccati_step: f64,
-    /// 0: Cartesian hybrid LQR (paper 2); 1: mean-element asymptotic LQR (paper 1).
-    pub formulation: i64,
-    /// Gravity constants of the mean-element map and drift (formulation 1).
-    pub gravity: GravityParams,
-    /// Reference differential mean elements δz̄_r = [δa, δi, δΩ, δq1, δq2, δλ] (formulation 1).
-    pub dz_r: Vector6<f64>,
-    /// Q and R of the asymptotic LQR (formulation 1).
-    pub me_weights: [f64; 2],
-    /// State scaling for the Gramian: 0 δa/a, 1 SI (formulation 1).
-    pub me_scaling: i64,
-    /// Gramian and averaging interval in orbits (0: the synodic period).
-    pub me_gramian_orbits: f64,
-    /// Impulse input weight R_k = me_R_k·1 (formulation 1 with impulses, eq. 23).
-    pub me_r_k: f64,
     /// Store P every this many RK4 steps.
     pub riccati_store_every: i64,
+    /// Reference differential mean elements δz̄_r (formulation 1).
+    pub dz_r: Vector6<f64>,
+    /// Q and R of the mean-element laws (formulation 1).
+    pub me_weights: [f64; 2],
+    /// State scaling: 0 δa/a, 1 SI (formulation 1).
+    pub me_scaling: i64,
+    /// Gramian and averaging interval in orbits (0: the synodic period; formulation 1).
+    pub me_gramian_orbits: f64,
+    /// Impulse weight R_k = me_R_k·1 (formulation 1 with impulses, eq. 23).
+    pub me_r_k: f64,
 }
 
 impl Default for ControllerParams {
     fn default() -> Self {
         Self {
-            chief: PAPER2_SEC42,
-            mu: MU_EARTH,
+            chief: super::plant::PAPER2_SEC42,
+            gravity: GravityParams::default(),
             field: DipoleParams::default(),
+            formulation: 0,
             reference: 1,
             eq16_reading: 1,
             r_pco: 2000.0,
@@ -100,6 +99,7 @@ impl Default for ControllerParams {
             impulses_per_orbit: 4,
             first_impulse: 0.0,
             horizon_orbits: 10.0,
+            horizon_mode: 0,
             s: [1e6, 1e6],
             q_ct: [1e2, 1e5],
             r_ct: 1e10,
@@ -109,421 +109,312 @@ impl Default for ControllerParams {
             gramian_scale: [1e5, 4e11],
             gramian_orbits: 0.0,
             riccati_step: 1.0,
-            formulation: 0,
-            gravity: GravityParams::default(),
+            riccati_store_every: 10,
             dz_r: Vector6::zeros(),
             me_weights: [5e7, 1e3],
             me_scaling: 0,
             me_gramian_orbits: 0.0,
             me_r_k: 1e8,
-            riccati_store_every: 10,
         }
     }
+}
+
+/// `name = v` must be positive and finite.
+fn positive(name: &str, v: f64) -> Result<f64, String> {
+    if v > 0.0 && v.is_finite() { Ok(v) } else { Err(format!("{name} = {v:?} must be positive and finite")) }
+}
+
+/// `name = v` must be non-negative and finite.
+fn non_negative(name: &str, v: f64) -> Result<f64, String> {
+    if v >= 0.0 && v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{name} = {v:?} must be non-negative and finite"))
+    }
+}
+
+/// `name = code` must be one of `options` (code k is `options[k]`, a description of it).
+fn choice<T: Copy>(name: &str, code: i64, options: &[(T, &str)]) -> Result<T, String> {
+    usize::try_from(code).ok().and_then(|k| options.get(k)).map(|o| o.0).ok_or_else(|| {
+        let list: Vec<String> = options.iter().enumerate().map(|(k, o)| format!("{k} ({})", o.1)).collect();
+        format!("{name} = {code} must be one of {}", list.join(", "))
+    })
 }
 
 impl ControllerParams {
-    /// Validates every parameter; errors name the variable.
-    pub fn validate(&self) -> Result<(), String> {
-        self.chief.validate("chief_", R_EARTH)?;
-        if self.chief.e > MAX_DESIGN_ECCENTRICITY {
-            return Err(format!(
-                "chief_e = {} exceeds {MAX_DESIGN_ECCENTRICITY}: the perigee passage is too short against the period for the Riccati pass to resolve",
-                self.chief.e
-            ));
-        }
-        let positive = [
-            ("mu", self.mu),
-            ("R_pco", self.r_pco),
-            ("horizon_orbits", self.horizon_orbits),
-            ("Q_ct_pos", self.q_ct[0]),
-            ("Q_ct_vel", self.q_ct[1]),
-            ("R_ct", self.r_ct),
-            ("Q_ds_pos", self.q_ds[0]),
-            ("Q_ds_vel", self.q_ds[1]),
-            ("R_ds", self.r_ds),
-            ("gramian_Q_ct", self.gramian_scale[0]),
-            ("gramian_Q_ds", self.gramian_scale[1]),
-            ("riccati_step", self.riccati_step),
-        ];
-        for (name, v) in positive {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(format!("{name} = {v:?} must be positive and finite"));
-            }
-        }
-        for (name, v) in [
-            ("S_pos", self.s[0]),
-            ("S_vel", self.s[1]),
-            ("first_impulse", self.first_impulse),
-            ("gramian_orbits", self.gramian_orbits),
-        ] {
-            if !(v >= 0.0 && v.is_finite()) {
-                return Err(format!("{name} = {v:?} must be non-negative and finite"));
-            }
-        }
-        for (name, v) in [("alpha0", self.alpha0)].into_iter().chain(
-            ["dz_a", "dz_i", "dz_raan", "dz_q1", "dz_q2", "dz_lambda"]
-                .into_iter()
-                .zip(self.dz_r.iter().copied()),
-        ) {
-            if !v.is_finite() {
-                return Err(format!("{name} = {v:?} must be finite"));
-            }
-        }
-        self.gravity.validate()?;
-        if !(0..=1000).contains(&self.impulses_per_orbit) {
-            return Err(format!("impulses_per_orbit = {} must lie in 0..=1000", self.impulses_per_orbit));
-        }
-        if !(1..=1_000_000).contains(&self.riccati_store_every) {
-            return Err(format!(
-                "riccati_store_every = {} must lie in 1..=1000000",
-                self.riccati_store_every
-            ));
-        }
-        self.field.validate()?;
-        self.check_budget()?;
-        if !(0..=1).contains(&self.formulation) {
-            return Err(format!(
-                "formulation = {} must be 0 (Cartesian, paper 2) or 1 (mean elements, paper 1)",
-                self.formulation
-            ));
-        }
-        if self.formulation == 1 {
-            for (name, v) in
-                [("me_Q", self.me_weights[0]), ("me_R", self.me_weights[1]), ("R_e", self.gravity.r_e)]
-            {
-                if v.is_nan() || v <= 0.0 {
-                    return Err(format!("{name} = {v:?} must be positive"));
-                }
-            }
-            if self.me_gramian_orbits.is_nan() || self.me_gramian_orbits < 0.0 {
-                return Err(format!("me_gramian_orbits = {} must be non-negative", self.me_gramian_orbits));
-            }
-            if !(0..=1).contains(&self.me_scaling) {
-                return Err(format!("me_scaling = {} must be 0 (delta a / a) or 1 (SI)", self.me_scaling));
-            }
-            let i = self.chief.i.to_degrees();
-            if !(0.1..=179.9).contains(&i) {
-                return Err(format!(
-                    "chief_i = {i} deg with formulation = 1: Gauss's equations (paper 1 eq. 5) are singular at i = 0 and 180 deg; use i >= 0.1 deg (the paper's near-equatorial case is 1 deg)"
-                ));
-            }
-            if self.impulses_per_orbit > 0 && (self.me_r_k.is_nan() || self.me_r_k <= 0.0) {
-                return Err(format!("me_R_k = {} must be positive", self.me_r_k));
-            }
-            return Ok(());
-        }
-        if !(0..=1).contains(&self.reference) {
-            return Err(format!("reference = {} must be 0 (circular) or 1 (elliptic)", self.reference));
-        }
-        if !(0..=1).contains(&self.eq16_reading) {
-            return Err(format!(
-                "eq16_reading = {} must be 0 (osculating) or 1 (nominal)",
-                self.eq16_reading
-            ));
-        }
-        if self.reference == 1 && self.chief.e <= 0.0 {
-            return Err(
-                "chief_e = 0 with reference = 1: eq. 16 divides by e; use the circular reference".into()
-            );
-        }
-        Ok(())
+    /// Checks every parameter and makes the typed configuration; errors name the variable.
+    pub fn config(&self) -> Result<ControllerConfig, String> {
+        let formulation = choice(
+            "formulation",
+            self.formulation,
+            &[(false, "Cartesian, paper 2"), (true, "mean elements, paper 1")],
+        )?;
+        let impulses_per_orbit = match self.impulses_per_orbit {
+            n @ 0..=1000 => n as usize,
+            n => return Err(format!("impulses_per_orbit = {n} must lie in 0..=1000")),
+        };
+        let store_every = match self.riccati_store_every {
+            n @ 1..=1_000_000 => n as usize,
+            n => return Err(format!("riccati_store_every = {n} must lie in 1..=1000000")),
+        };
+        let formulation = if formulation { self.mean_element()? } else { self.cartesian()? };
+        let config = ControllerConfig {
+            chief: self.chief,
+            gravity: self.gravity,
+            field: self.field,
+            impulses_per_orbit,
+            first_impulse: non_negative("first_impulse", self.first_impulse)?,
+            horizon_orbits: positive("horizon_orbits", self.horizon_orbits)?,
+            grid: RiccatiGrid { step: positive("riccati_step", self.riccati_step)?, store_every },
+            formulation,
+        };
+        config.validate().map_err(|e| self.explain(&config, e))?;
+        Ok(config)
     }
 
-    /// The design's work and memory, estimated before it runs and refused over [`MAX_DESIGN_STEPS`]
-    /// and [`MAX_DESIGN_BYTES`], naming what sets them.
-    fn check_budget(&self) -> Result<(), String> {
-        let period = self.period();
-        let t_f = self.horizon_orbits * period;
-        let impulses = self.impulses_per_orbit as f64 * self.horizon_orbits;
-        let horizon =
-            format!("horizon_orbits = {:?} of {period:.0} s (from chief_a and mu)", self.horizon_orbits);
-        let riccati = self.formulation == 0 || self.impulses_per_orbit > 0;
-        if riccati {
-            let segments = (impulses + 1.0).min(usize::MAX as f64) as usize;
-            let (steps, nodes) =
-                HybridRiccati::cost(t_f, self.riccati_step, self.riccati_store_every as usize, segments);
-            if steps.is_nan() || steps > MAX_DESIGN_STEPS {
-                return Err(format!(
-                    "the Riccati pass needs about {steps:.3e} RK4 steps ({horizon}, riccati_step = {} s, riccati_store_every = {}, {impulses:.3e} impulses), over the limit of {MAX_DESIGN_STEPS:.0e} (a few seconds): lower horizon_orbits or riccati_store_every, or raise riccati_step",
-                    self.riccati_step, self.riccati_store_every
-                ));
+    /// Paper 2's typed parameters.
+    fn cartesian(&self) -> Result<Formulation, String> {
+        let reference = match choice("reference", self.reference, &[(false, "circular"), (true, "elliptic")])?
+        {
+            false => Reference::Circular {
+                r_pco: positive("R_pco", self.r_pco)?,
+                alpha0: finite("alpha0", self.alpha0)?,
+            },
+            true => {
+                let reading = choice(
+                    "eq16_reading",
+                    self.eq16_reading,
+                    &[
+                        (Eq16Reading::Osculating, "osculating"),
+                        (Eq16Reading::Nominal, "nominal"),
+                        (Eq16Reading::Literal, "as printed"),
+                    ],
+                )?;
+                Reference::Elliptic { r_pco: positive("R_pco", self.r_pco)?, reading }
             }
-            let bytes = nodes * 2.0 * 21.0 * 8.0 + impulses * 8.0;
-            if bytes.is_nan() || bytes > MAX_DESIGN_BYTES {
-                return Err(format!(
-                    "the Riccati solution would store about {:.2} GB ({nodes:.3e} nodes; {horizon}), over the limit of {:.1} GB: raise riccati_store_every or lower horizon_orbits",
-                    bytes / 1e9,
-                    MAX_DESIGN_BYTES / 1e9
-                ));
-            }
-        }
-        // The Gramian passes integrate at 10 s steps.
-        let gramian = if self.formulation == 1 {
-            let orbits = if self.me_gramian_orbits > 0.0 {
-                self.me_gramian_orbits
-            } else {
-                synodic_orbits(period, self.field.omega_e, 0.05) as f64
-            };
-            Some(("me_gramian_orbits", orbits * period))
-        } else if self.gramian_weights {
-            Some((
-                "gramian_orbits",
-                if self.gramian_orbits > 0.0 { self.gramian_orbits * period } else { t_f },
-            ))
+        };
+        let block = |pos: (&str, f64), vel: (&str, f64), nonneg: bool| -> Result<_, String> {
+            let check = if nonneg { non_negative } else { positive };
+            Ok(Weights::block(check(pos.0, pos.1)?, check(vel.0, vel.1)?))
+        };
+        let weights = Weights {
+            s: block(("S_pos", self.s[0]), ("S_vel", self.s[1]), true)?,
+            q_ct: block(("Q_ct_pos", self.q_ct[0]), ("Q_ct_vel", self.q_ct[1]), false)?,
+            r_ct: positive("R_ct", self.r_ct)?,
+            q_ds: block(("Q_ds_pos", self.q_ds[0]), ("Q_ds_vel", self.q_ds[1]), false)?,
+            r_ds: Matrix3::identity() * positive("R_ds", self.r_ds)?,
+        };
+        let gramian = if self.gramian_weights {
+            let orbits = non_negative("gramian_orbits", self.gramian_orbits)?;
+            let period = crate::astro::kepler::period(self.gravity.mu, self.chief.a);
+            let span = if orbits > 0.0 { orbits } else { self.horizon_orbits } * period;
+            Some(GramianWeights {
+                scale: [
+                    positive("gramian_Q_ct", self.gramian_scale[0])?,
+                    positive("gramian_Q_ds", self.gramian_scale[1])?,
+                ],
+                span,
+            })
         } else {
             None
         };
-        if let Some((name, span)) = gramian
-            && (span.is_nan() || span / 10.0 > MAX_DESIGN_STEPS)
+        Ok(Formulation::Cartesian(CartesianDesign { reference, weights, gramian }))
+    }
+
+    /// Paper 1's typed parameters.
+    fn mean_element(&self) -> Result<Formulation, String> {
+        for (name, v) in
+            ["dz_a", "dz_i", "dz_raan", "dz_q1", "dz_q2", "dz_lambda"].into_iter().zip(self.dz_r.iter())
         {
-            return Err(format!(
-                "the controllability Gramian over {span:.3e} s needs about {:.3e} steps of 10 s, over the limit of {MAX_DESIGN_STEPS:.0e}: lower {name} (or horizon_orbits)",
-                span / 10.0
-            ));
+            finite(name, *v)?;
         }
-        Ok(())
+        let orbits = non_negative("me_gramian_orbits", self.me_gramian_orbits)?;
+        Ok(Formulation::MeanElement(MeanElementDesign {
+            dz_r: self.dz_r,
+            q: positive("me_Q", self.me_weights[0])?,
+            r: positive("me_R", self.me_weights[1])?,
+            scaling: choice(
+                "me_scaling",
+                self.me_scaling,
+                &[(Scaling::RelativeA, "delta a / a"), (Scaling::Si, "SI")],
+            )?,
+            gramian_orbits: (orbits > 0.0).then_some(orbits),
+            r_k: if self.impulses_per_orbit > 0 { positive("me_R_k", self.me_r_k)? } else { self.me_r_k },
+        }))
     }
 
-    /// The nominal Keplerian orbit of the chief.
-    pub fn nominal_orbit(&self) -> KeplerOrbit {
-        let c = &self.chief;
-        KeplerOrbit { mu: self.mu, el: *c }
-    }
-
-    /// Orbital period of the nominal orbit [s].
-    pub fn period(&self) -> f64 {
-        crate::astro::kepler::period(self.mu, self.chief.a)
-    }
-
-    /// Designs the controller these parameters describe (runs the Riccati pass).
-    /// Designs the law these parameters select (runs the Riccati pass or the Gramian + CARE).
-    /// A design whose solution is not finite (a Riccati pass that diverged for stiff weights) is
-    /// refused, naming the weights and the step.
-    pub fn design(&self) -> Result<Law, String> {
-        let law = if self.formulation == 1 {
-            Law::MeanElement(Box::new(self.design_mean_element()?))
-        } else {
-            Law::Cartesian(Box::new(self.design_cartesian()))
+    /// The horizon mode: `horizon_mode`, or when automatic, fixed if the run ends within the
+    /// horizon and receding otherwise (and when the stop time is unknown).
+    pub fn horizon_mode(&self, config: &ControllerConfig, stop: Option<f64>) -> Result<HorizonMode, String> {
+        let auto = match stop {
+            Some(stop) if stop <= config.horizon() + SAME_TIME => HorizonMode::Fixed,
+            _ => HorizonMode::Receding,
         };
-        if !law.is_finite() {
-            let weights = if self.formulation == 1 {
+        choice(
+            "horizon_mode",
+            self.horizon_mode,
+            &[(auto, "automatic"), (HorizonMode::Fixed, "fixed"), (HorizonMode::Receding, "receding")],
+        )
+    }
+
+    /// A design error as a message naming the variables that set it.
+    fn explain(&self, config: &ControllerConfig, e: DesignError) -> String {
+        let period = config.period();
+        let horizon =
+            format!("horizon_orbits = {:?} of {period:.0} s (from chief_a and mu)", self.horizon_orbits);
+        let impulses = self.impulses_per_orbit as f64 * self.horizon_orbits;
+        match e {
+            DesignError::Domain(d) => super::named(&d),
+            DesignError::Eccentricity(e) => format!(
+                "chief_e = {e} exceeds {MAX_DESIGN_ECCENTRICITY}: the perigee passage is too short against the period for the Riccati pass to resolve"
+            ),
+            DesignError::EllipticReferenceOnCircularOrbit => {
+                "chief_e = 0 with reference = 1: eq. 16 divides by e; use the circular reference".into()
+            }
+            DesignError::EquatorialMeanElements(i) => format!(
+                "chief_i = {} deg with formulation = 1: Gauss's equations (paper 1 eq. 5) are singular at i = 0 and 180 deg; use i >= 0.1 deg (the paper's near-equatorial case is 1 deg)",
+                i.to_degrees()
+            ),
+            DesignError::RiccatiSteps(steps) => format!(
+                "the Riccati pass needs about {steps:.3e} RK4 steps ({horizon}, riccati_step = {} s, riccati_store_every = {}, {impulses:.3e} impulses), over the limit of {MAX_DESIGN_STEPS:.0e} (a few seconds): lower horizon_orbits or riccati_store_every, or raise riccati_step",
+                self.riccati_step, self.riccati_store_every
+            ),
+            DesignError::RiccatiBytes(bytes) => format!(
+                "the Riccati solution would store about {:.2} GB ({horizon}, riccati_store_every = {}), over the limit of {:.1} GB: raise riccati_store_every or lower horizon_orbits",
+                bytes / 1e9,
+                self.riccati_store_every,
+                MAX_DESIGN_BYTES / 1e9
+            ),
+            DesignError::GramianSteps(span) => {
+                let name = if self.formulation == 1 { "me_gramian_orbits" } else { "gramian_orbits" };
                 format!(
-                    "me_Q = {}, me_R = {}, me_R_k = {}",
-                    self.me_weights[0], self.me_weights[1], self.me_r_k
+                    "the controllability Gramian over {span:.3e} s needs about {:.3e} steps of 10 s, over the limit of {MAX_DESIGN_STEPS:.0e}: lower {name} (or horizon_orbits)",
+                    span / 10.0
                 )
+            }
+            DesignError::NotFinite => {
+                let weights = if self.formulation == 1 {
+                    format!(
+                        "me_Q = {}, me_R = {}, me_R_k = {}",
+                        self.me_weights[0], self.me_weights[1], self.me_r_k
+                    )
+                } else {
+                    format!(
+                        "S = ({}, {}), Q_ct = ({}, {}), R_ct = {}, Q_ds = ({}, {}), R_ds = {}",
+                        self.s[0],
+                        self.s[1],
+                        self.q_ct[0],
+                        self.q_ct[1],
+                        self.r_ct,
+                        self.q_ds[0],
+                        self.q_ds[1],
+                        self.r_ds
+                    )
+                };
+                format!(
+                    "the design is not finite: the backward Riccati pass (eq. 19a) diverged with {weights} at riccati_step = {} s; these weights are too stiff for the step: lower riccati_step or soften the weights",
+                    self.riccati_step
+                )
+            }
+            DesignError::Asymptotic(e) => format!("mean-element design (me_Q, me_R, me_scaling): {e}"),
+            DesignError::PastPlanTime(t) => format!(
+                "t = {t} s is past {MAX_PLAN_TIME:e} s, the latest time the receding horizon (horizon_mode) plans for"
+            ),
+        }
+    }
+
+    /// Why a parameter does not apply to the chosen design, or None when it does.
+    fn inapplicable(&self, name: &str) -> Option<&'static str> {
+        let me = ["dz_", "me_"].iter().any(|p| name.starts_with(p));
+        let cartesian_only =
+            ["reference", "eq16_reading", "R_pco", "alpha0", "S_pos", "S_vel", "R_ct", "R_ds"]
+                .contains(&name)
+                || ["Q_ct_", "Q_ds_", "gramian_"].iter().any(|p| name.starts_with(p));
+        let riccati =
+            ["horizon_orbits", "horizon_mode", "riccati_step", "riccati_store_every", "first_impulse"]
+                .contains(&name);
+        if self.formulation != 1 {
+            return if me {
+                Some("formulation = 0 (the Cartesian law has no mean elements)")
+            } else if name == "eq16_reading" && self.reference == 0 {
+                Some("reference = 0 (eq. 16 belongs to the elliptic reference)")
+            } else if name == "alpha0" && self.reference == 1 {
+                Some("reference = 1 (alpha0 is the phase of the circular reference)")
+            } else if name.starts_with("gramian_Q") || name == "gramian_orbits" {
+                (!self.gramian_weights).then_some("gramian_weights = false")
+            } else if name.starts_with("Q_ct_") || name.starts_with("Q_ds_") {
+                self.gramian_weights.then_some("gramian_weights = true (the Gramian gives Q_ct and Q_ds)")
+            } else if (name.starts_with("Q_ds_") || name == "R_ds" || name == "first_impulse")
+                && self.impulses_per_orbit == 0
+            {
+                Some("impulses_per_orbit = 0 (no impulses)")
             } else {
-                format!(
-                    "S = ({}, {}), Q_ct = ({}, {}), R_ct = {}, Q_ds = ({}, {}), R_ds = {}",
-                    self.s[0],
-                    self.s[1],
-                    self.q_ct[0],
-                    self.q_ct[1],
-                    self.r_ct,
-                    self.q_ds[0],
-                    self.q_ds[1],
-                    self.r_ds
-                )
+                None
             };
-            return Err(format!(
-                "the design is not finite: the backward Riccati pass (eq. 19a) diverged with {weights} at riccati_step = {} s; these weights are too stiff for the step: lower riccati_step or soften the weights",
-                self.riccati_step
-            ));
         }
-        Ok(law)
-    }
-
-    /// Paper 1: the model about z̄_r = chief mean elements + δz̄_r, Gramian over the synodic period
-    /// (or `me_gramian_orbits`), asymptotic LQR with Q = me_Q·1, R = me_R.
-    pub fn design_mean_element(&self) -> Result<MeanLaw, String> {
-        let z0 = self.chief.nonsingular() + self.dz_r;
-        let model = MeanElementModel::new(self.gravity, self.field, z0);
-        let orbits = if self.me_gramian_orbits > 0.0 {
-            self.me_gramian_orbits
-        } else {
-            synodic_orbits(model.period(), self.field.omega_e, 0.05) as f64
-        };
-        let scaling = if self.me_scaling == 0 { Scaling::RelativeA } else { Scaling::Si };
-        let tracker = MeanElementTracker { gravity: self.gravity, dz_r: self.dz_r };
-        if self.impulses_per_orbit > 0 {
-            let t_f = self.horizon_orbits * model.period();
-            let impulses =
-                impulse_times(self.impulses_per_orbit as usize, self.first_impulse, model.period(), t_f);
-            let grid =
-                RiccatiGrid { step: self.riccati_step, store_every: self.riccati_store_every as usize };
-            let [q, r] = self.me_weights;
-            let h = MeanElementHybrid::design(model, scaling, q, r, self.me_r_k, impulses, t_f, grid);
-            return Ok(MeanLaw { tracker, kind: MeanKind::Hybrid(h) });
-        }
-        let lqr = AsymptoticLqr::design(
-            model,
-            scaling,
-            orbits * model.period(),
-            self.me_weights[0],
-            self.me_weights[1],
-            10.0,
-        )
-        .map_err(|e| format!("mean-element design (me_Q, me_R, me_scaling): {e}"))?;
-        Ok(MeanLaw { tracker, kind: MeanKind::Asymptotic(lqr) })
-    }
-
-    /// Paper 2: the Cartesian hybrid LQR.
-    pub fn design_cartesian(&self) -> HybridLqr {
-        let nominal = self.nominal_orbit();
-        let (orbit, reference) = if self.reference == 0 {
-            (
-                KeplerOrbit { el: ChiefOrbit { e: 0.0, ..nominal.el }, ..nominal },
-                Reference::Circular { r_pco: self.r_pco, alpha0: self.alpha0 },
+        if cartesian_only {
+            Some("formulation = 1 (a parameter of the Cartesian law)")
+        } else if self.impulses_per_orbit == 0 && (riccati || name == "me_R_k") {
+            Some(
+                "formulation = 1 with impulses_per_orbit = 0 (the asymptotic LQR has no horizon and no impulses)",
             )
+        } else if self.impulses_per_orbit > 0 && name == "me_gramian_orbits" {
+            Some("formulation = 1 with impulses (the hybrid law of eq. 22-23 uses no Gramian)")
         } else {
-            let reading = if self.eq16_reading == 0 { Eq16Reading::Osculating } else { Eq16Reading::Nominal };
-            (nominal, Reference::Elliptic { r_pco: self.r_pco, reading })
-        };
-        let model = CartesianModel::new(orbit, self.field);
-        let t_f = self.horizon_orbits * self.period();
-        let mut weights = Weights {
-            s: Weights::block(self.s[0], self.s[1]),
-            q_ct: Weights::block(self.q_ct[0], self.q_ct[1]),
-            r_ct: self.r_ct,
-            q_ds: Weights::block(self.q_ds[0], self.q_ds[1]),
-            r_ds: Matrix3::identity() * self.r_ds,
-        };
-        if self.gramian_weights {
-            let (q_ct, q_ds) = gramian_weights(&model, self.gramian_scale, self.gramian_span(t_f));
-            weights.q_ct = q_ct;
-            weights.q_ds = q_ds;
-        }
-        let impulses =
-            impulse_times(self.impulses_per_orbit as usize, self.first_impulse, self.period(), t_f);
-        HybridLqr::design(
-            model,
-            nominal,
-            reference,
-            weights,
-            impulses,
-            t_f,
-            RiccatiGrid { step: self.riccati_step, store_every: self.riccati_store_every as usize },
-        )
-    }
-
-    fn gramian_span(&self, t_f: f64) -> f64 {
-        if self.gramian_orbits > 0.0 { self.gramian_orbits * self.period() } else { t_f }
-    }
-}
-
-/// Paper 2 Sec. 4.4: Q_ct = g_ct Ξ_nz Ξ_nzᵀ and Q_ds = g_ds Ξ_z Ξ_zᵀ from the eigenvectors of the
-/// controllability Gramian of eq. 10a over [0, span] (Ξ_z: the smallest eigenvalue).
-pub fn gramian_weights(model: &CartesianModel, scale: [f64; 2], span: f64) -> (Matrix6<f64>, Matrix6<f64>) {
-    let w = gramian::controllability_gramian(&model.a_ct(), |t| model.b_ct(t), 0.0, span, 10.0);
-    let (_, vecs) = gramian::sorted_eigen(&w);
-    let z = vecs.column(0);
-    let mut q_ct = Matrix6::zeros();
-    for k in 1..6 {
-        q_ct += vecs.column(k) * vecs.column(k).transpose();
-    }
-    (q_ct * scale[0], z * z.transpose() * scale[1])
-}
-
-/// The designed control law of one formulation.
-pub enum Law {
-    /// Paper 2: Cartesian hybrid LQR.
-    Cartesian(Box<HybridLqr>),
-    /// Paper 1: mean-element laws.
-    MeanElement(Box<MeanLaw>),
-}
-
-/// A paper 1 law: the error and reference from the measured states, and the feedback.
-pub struct MeanLaw {
-    /// Mean-element error and reference position.
-    pub tracker: MeanElementTracker,
-    /// The feedback.
-    pub kind: MeanKind,
-}
-
-/// The two paper 1 feedbacks.
-#[allow(clippy::large_enum_variant)] // held once per instance, behind the Box of `Law`
-pub enum MeanKind {
-    /// Asymptotic LQR on the controllable subspace (eq. 19–21), Lorentz only.
-    Asymptotic(AsymptoticLqr),
-    /// Continuous/impulsive law on the full state (eq. 22–23).
-    Hybrid(MeanElementHybrid),
-}
-
-impl MeanKind {
-    fn impulses(&self) -> &[f64] {
-        match self {
-            MeanKind::Asymptotic(_) => &[],
-            MeanKind::Hybrid(h) => &h.impulses,
+            None
         }
     }
 }
 
-impl Law {
-    /// Every stored gain and Riccati node is finite.
-    pub fn is_finite(&self) -> bool {
-        match self {
-            Law::Cartesian(l) => l.riccati.is_finite(),
-            Law::MeanElement(m) => match &m.kind {
-                MeanKind::Asymptotic(a) => a.p_ss.iter().chain(a.g.iter()).all(|x| x.is_finite()),
-                MeanKind::Hybrid(h) => h.riccati.is_finite(),
-            },
-        }
-    }
-
-    /// Impulse times of the law (empty for Lorentz-only laws).
-    pub fn impulses(&self) -> &[f64] {
-        match self {
-            Law::Cartesian(l) => &l.impulses,
-            Law::MeanElement(m) => m.kind.impulses(),
-        }
-    }
+/// `name = v` must be finite.
+fn finite(name: &str, v: f64) -> Result<f64, String> {
+    if v.is_finite() { Ok(v) } else { Err(format!("{name} = {v:?} must be finite")) }
 }
 
-/// Outputs at the current communication point, and the cost terms they imply.
+/// The outputs at the current communication point.
 #[derive(Clone, Copy, Debug, Default)]
-struct Command {
-    e_minus: Vector6<f64>,
-    x: Vector6<f64>,
-    rho_ref: Vector3<f64>,
-    rho_dot_ref: Vector3<f64>,
-    q_m: f64,
-    dv: Vector3<f64>,
+struct Outputs {
+    cmd: Command,
+    /// An impulse fires at this point.
     pending: bool,
     next_impulse: f64,
-    /// The chief state input is a usable orbit (a master may pass zeros before the first step).
+    /// The measured states are usable (a master may pass zeros before the first step).
     valid: bool,
-    /// State cost density before and after any impulse here (eᵀQ_ct e, or x̂_cᵀ Q x̂_c).
-    state_cost: [f64; 2],
-    /// Input cost density R u².
-    input_cost: f64,
-    /// Impulse cost eᵀQ_ds e + νᵀR_ds ν of an impulse here.
-    impulse_cost: f64,
-    /// Terminal cost density eᵀ S e at this point.
-    terminal: f64,
 }
 
 /// The controller FMU model.
 pub struct ControllerModel {
     /// Parameters.
     pub p: ControllerParams,
-    /// Inputs: the measured relative and chief states.
+    /// Inputs: the measured states.
     pub m: Measurement,
-    /// Input: deputy ECI position and velocity (formulation 1).
-    pub deputy: (Vector3<f64>, Vector3<f64>),
-    law: Option<Law>,
+    plan: Option<Plan>,
+    /// The law needs the deputy's ECI state (formulation 1).
+    needs_deputy: bool,
     t: f64,
+    /// Impulses fired so far (the index of the next in the schedule).
     fired: usize,
-    cost_continuous: f64,
-    cost_impulses: f64,
-    /// Weight (h/2) of the current point's ½ state cost in the trapezoid of the step that ended here.
-    pending_half_step: f64,
+    cost: HybridCost,
     /// The current point's impulse and cost are booked (event mode books them before the step).
     point_committed: bool,
-    /// A warning about unset inputs was logged in this run.
-    warned_inputs: bool,
-    cmd: Command,
+    /// Warnings logged in this run: unset inputs, past a fixed horizon.
+    warned: [bool; 2],
+    out: Outputs,
 }
 
-impl super::HasField for ControllerModel {
+impl super::SharedParams for ControllerModel {
+    fn chief(&self) -> &ChiefOrbit {
+        &self.p.chief
+    }
+    fn chief_mut(&mut self) -> &mut ChiefOrbit {
+        &mut self.p.chief
+    }
+    fn gravity(&self) -> &GravityParams {
+        &self.p.gravity
+    }
+    fn gravity_mut(&mut self) -> &mut GravityParams {
+        &mut self.p.gravity
+    }
     fn field(&self) -> &DipoleParams {
         &self.p.field
     }
@@ -533,17 +424,21 @@ impl super::HasField for ControllerModel {
 }
 
 impl ControllerModel {
-    fn quad(m: &Matrix6<f64>, e: &Vector6<f64>) -> f64 {
-        (e.transpose() * m * e)[0]
-    }
-
-    /// Running cost of eq. 18 up to now, excluding the terminal term.
-    fn running_cost(&self) -> f64 {
-        self.cost_continuous + self.cost_impulses + 0.5 * self.pending_half_step * self.cmd.state_cost[0]
-    }
-
-    fn total_cost(&self) -> f64 {
-        self.running_cost() + 0.5 * self.cmd.terminal
+    /// Refuses a parameter set away from its default where the chosen design does not use it.
+    fn refuse_inapplicable(&self) -> Result<(), String> {
+        let default = Self::new();
+        for v in Self::variables().iter().filter(|v| v.causality == Causality::Parameter) {
+            let (value, dflt) = (super::value(v, self), super::value(v, &default));
+            if value.to_bits() != dflt.to_bits()
+                && let Some(why) = self.p.inapplicable(&v.name)
+            {
+                return Err(format!(
+                    "{} = {value:?} does not apply with {why}: leave it at its default ({dflt:?})",
+                    v.name
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Books the current point once: closes the trapezoid of the step that ended here with the
@@ -553,175 +448,42 @@ impl ControllerModel {
         if self.point_committed {
             return;
         }
-        let c = self.cmd;
-        if c.valid {
-            self.cost_continuous += 0.5 * self.pending_half_step * c.state_cost[0];
-            self.pending_half_step = 0.0;
-            if c.pending {
-                self.cost_impulses += 0.5 * c.impulse_cost;
-                self.fired += 1;
-            }
+        let o = self.out;
+        if o.valid {
+            self.cost.close_point(&o.cmd, o.pending);
+            self.fired += o.pending as usize;
         }
         self.point_committed = true;
     }
 
     /// Names the inputs that make the measurement unusable (never set, or zero).
     fn missing_inputs(&self) -> &'static str {
-        match self.law {
-            Some(Law::MeanElement(_)) => "r_c_*, v_c_*, r_d_*, v_d_*",
-            _ => "r_c_*, v_c_*",
-        }
+        if self.needs_deputy { "r_c_*, v_c_*, r_d_*, v_d_*" } else { "r_c_*, v_c_*" }
     }
 
-    /// The Cartesian law's command (paper 2, eq. 17, 20a, 20b).
-    fn cartesian(&self, l: &HybridLqr) -> Command {
-        let t = self.t;
-        let (rho_ref, rho_dot_ref) = l.reference_state(t, &self.m.r_c, &self.m.v_c);
-        let e_minus = HybridLqr::error(&self.m, &(rho_ref, rho_dot_ref));
-        let pending = self.fired < l.impulses.len() && t >= l.impulses[self.fired] - 1e-6;
-        let dv = if pending { l.impulse(l.impulses[self.fired], &e_minus) } else { Vector3::zeros() };
-        let mut e_plus = e_minus;
-        for k in 0..3 {
-            e_plus[3 + k] += dv[k];
-        }
-        let next = l.impulses.get(self.fired + pending as usize).copied().unwrap_or(l.t_f);
-        let w = &l.weights;
-        let q_m = l.charge(t, &e_plus);
-        Command {
-            e_minus,
-            x: Vector6::zeros(),
-            rho_ref,
-            rho_dot_ref,
-            q_m,
-            dv,
-            pending,
-            next_impulse: next,
-            valid: true,
-            state_cost: [Self::quad(&w.q_ct, &e_minus), Self::quad(&w.q_ct, &e_plus)],
-            input_cost: w.r_ct * q_m * q_m,
-            impulse_cost: Self::quad(&w.q_ds, &e_minus) + (dv.transpose() * w.r_ds * dv)[0],
-            terminal: Self::quad(&w.s, &e_minus),
-        }
-    }
-
-    /// The mean-element laws' command (paper 1, eq. 7, 19, 22–23).
-    fn mean_element(&self, law: &MeanLaw) -> Command {
-        let (r_c, v_c) = (&self.m.r_c, &self.m.v_c);
-        let x = law.tracker.error((r_c, v_c), (&self.deputy.0, &self.deputy.1));
-        let (rho_ref, rho_dot_ref) = law.tracker.reference_hill(r_c, v_c);
-        let e = HybridLqr::error(&self.m, &(rho_ref, rho_dot_ref));
-        let q = self.p.me_weights[0];
-        let base = Command {
-            e_minus: e,
-            x,
-            rho_ref,
-            rho_dot_ref,
-            next_impulse: self.p.horizon_orbits * self.p.period(),
-            valid: true,
-            ..Default::default()
-        };
-        match &law.kind {
-            MeanKind::Asymptotic(lqr) => {
-                let q_m = lqr.charge(self.t, &x);
-                let state = q * lqr.x_hat_c(&x).norm_squared();
-                Command { q_m, state_cost: [state, state], input_cost: lqr.r * q_m * q_m, ..base }
-            }
-            MeanKind::Hybrid(h) => {
-                let t = self.t;
-                let pending = self.fired < h.impulses.len() && t >= h.impulses[self.fired] - 1e-6;
-                let (dv, x_plus) =
-                    if pending { h.impulse(h.impulses[self.fired], &x) } else { (Vector3::zeros(), x) };
-                let q_m = h.charge(t, &x_plus);
-                Command {
-                    q_m,
-                    dv,
-                    pending,
-                    next_impulse: h.impulses.get(self.fired + pending as usize).copied().unwrap_or(h.t_f),
-                    state_cost: [q * h.scaled_norm2(&x), q * h.scaled_norm2(&x_plus)],
-                    input_cost: h.r * q_m * q_m,
-                    impulse_cost: h.r_k * dv.norm_squared(),
-                    ..base
-                }
-            }
-        }
+    fn plan(&self) -> Result<&Plan, ModelError> {
+        self.plan.as_ref().ok_or_else(|| "controller not initialized".into())
     }
 }
 
 fn table() -> Vec<Variable<ControllerModel>> {
     use Causality::{Input, Output, Parameter};
     let mut t = Table::<ControllerModel>::default();
-    t.real_param(
-        "chief_a",
-        "m",
-        "Chief nominal initial semimajor axis (B_ct orbit, Sec. 4.1)",
-        None,
-        None,
-        |m, _| m.p.chief.a,
-        |m, _, v| m.p.chief.a = v,
-    )
-    .real_param(
-        "chief_e",
-        "1",
-        "Chief nominal eccentricity (0 <= e < 1; the circular reference uses e = 0 in its model)",
-        Some(0.0),
-        Some(MAX_DESIGN_ECCENTRICITY),
-        |m, _| m.p.chief.e,
-        |m, _, v| m.p.chief.e = v,
-    )
-    .real_param(
-        "chief_i",
-        "rad",
-        "Chief nominal inclination",
-        Some(0.0),
-        Some(std::f64::consts::PI),
-        |m, _| m.p.chief.i,
-        |m, _, v| m.p.chief.i = v,
-    )
-    .real_param(
-        "chief_raan",
-        "rad",
-        "Chief nominal right ascension of the ascending node",
-        None,
-        None,
-        |m, _| m.p.chief.raan,
-        |m, _, v| m.p.chief.raan = v,
-    )
-    .real_param(
-        "chief_argp",
-        "rad",
-        "Chief nominal argument of perigee",
-        None,
-        None,
-        |m, _| m.p.chief.argp,
-        |m, _, v| m.p.chief.argp = v,
-    )
-    .real_param(
-        "chief_M0",
-        "rad",
-        "Chief nominal mean anomaly at t = 0 (0: t0 = 0 is the perigee passage)",
-        None,
-        None,
-        |m, _| m.p.chief.m0,
-        |m, _, v| m.p.chief.m0 = v,
-    )
-    .real_param(
-        "mu",
-        "m3/s2",
-        "Earth gravitational parameter",
-        None,
-        None,
-        |m, _| m.p.mu,
-        |m, _, v| m.p.mu = v,
+    super::shared_parameters(
+        &mut t,
+        "nominal initial",
+        "Chief nominal mean anomaly at t = 0 (0: t = 0 is the perigee passage)",
+        MAX_DESIGN_ECCENTRICITY,
     );
-    super::field_parameters(&mut t);
     t
         .integer("reference", "Reference orbit: 0 = circular PCO (eq. 12-13, HCW model with e = 0), 1 = elliptic PCO (eq. 14-16)", Parameter, Some(0), Some(1), |m| m.p.reference, Some(|m, v| m.p.reference = v))
-        .integer("eq16_reading", "Eq. 16 reading: 0 = l, e osculating from the measured chief state; 1 = l, e of the nominal elements", Parameter, Some(0), Some(1), |m| m.p.eq16_reading, Some(|m, v| m.p.eq16_reading = v))
+        .integer("eq16_reading", "Eq. 16 reading (reference = 1): 0 = l, e osculating from the measured chief state, angle re-normalized; 1 = l, e of the nominal elements, angle re-normalized; 2 = as printed, cos and sin of eq. 16 with the nominal l, e fed to eq. 14-15 unchanged", Parameter, Some(0), Some(2), |m| m.p.eq16_reading, Some(|m, v| m.p.eq16_reading = v))
         .real_param("R_pco", "m", "Radius of the projected circular orbit", None, None, |m, _| m.p.r_pco, |m, _, v| m.p.r_pco = v)
         .real_param("alpha0", "rad", "Initial phase of the circular PCO (eq. 12)", None, None, |m, _| m.p.alpha0, |m, _, v| m.p.alpha0 = v)
         .integer("impulses_per_orbit", "Impulses per orbit, equally spaced (0 = Lorentz only)", Parameter, Some(0), Some(1000), |m| m.p.impulses_per_orbit, Some(|m, v| m.p.impulses_per_orbit = v))
         .real_param("first_impulse", "s", "Time of the first impulse", None, None, |m, _| m.p.first_impulse, |m, _, v| m.p.first_impulse = v)
-        .real_param("horizon_orbits", "1", "Horizon t_f of the hybrid cost, in nominal orbital periods", None, None, |m, _| m.p.horizon_orbits, |m, _, v| m.p.horizon_orbits = v)
+        .real_param("horizon_orbits", "1", "Horizon t_f of the hybrid cost (the window of the receding horizon), in nominal orbital periods", None, None, |m, _| m.p.horizon_orbits, |m, _, v| m.p.horizon_orbits = v)
+        .integer("horizon_mode", "How the Riccati design meets the run: 0 = automatic (fixed when the stop time is known and within the horizon, else receding), 1 = fixed (one design on [0, t_f]; past t_f, P = S and no impulses), 2 = receding (each window [j t_f, (j+1) t_f] designed backward from S when the run reaches it)", Parameter, Some(0), Some(2), |m| m.p.horizon_mode, Some(|m, v| m.p.horizon_mode = v))
         .real_param("S_pos", "1", "Terminal weight S, position block (S = blockdiag(S_pos 1, S_vel 1), eq. 18)", None, None, |m, _| m.p.s[0], |m, _, v| m.p.s[0] = v)
         .real_param("S_vel", "1", "Terminal weight S, velocity block", None, None, |m, _| m.p.s[1], |m, _, v| m.p.s[1] = v)
         .real_param("Q_ct_pos", "1", "Continuous state weight Q_ct, position block", None, None, |m, _| m.p.q_ct[0], |m, _, v| m.p.q_ct[0] = v)
@@ -737,8 +499,6 @@ fn table() -> Vec<Variable<ControllerModel>> {
         .real_param("riccati_step", "s", "RK4 step of the backward Riccati pass (eq. 19a)", None, None, |m, _| m.p.riccati_step, |m, _, v| m.p.riccati_step = v)
         .integer("riccati_store_every", "P(t) is stored every this many Riccati steps (Hermite interpolation between)", Parameter, Some(1), Some(1_000_000), |m| m.p.riccati_store_every, Some(|m, v| m.p.riccati_store_every = v))
         .integer("formulation", "Control formulation: 0 = Cartesian hybrid LQR (Vatankhahghadim & Damaren 2017), 1 = mean-element asymptotic LQR (Sobiesiak & Damaren 2015; chief_* are then mean elements)", Parameter, Some(0), Some(1), |m| m.p.formulation, Some(|m, v| m.p.formulation = v))
-        .real_param("J2", "1", "J2 of the osculating-to-mean map and the secular drift (formulation 1)", None, None, |m, _| m.p.gravity.j2, |m, _, v| m.p.gravity.j2 = v)
-        .real_param("R_e", "m", "Earth equatorial radius of the J2 terms (formulation 1)", None, None, |m, _| m.p.gravity.r_e, |m, _, v| m.p.gravity.r_e = v)
         .real_param("dz_a", "m", "Reference differential mean semimajor axis (formulation 1, paper 1 Table 1)", None, None, |m, _| m.p.dz_r[0], |m, _, v| m.p.dz_r[0] = v)
         .real_param("dz_i", "rad", "Reference differential mean inclination (formulation 1)", None, None, |m, _| m.p.dz_r[1], |m, _, v| m.p.dz_r[1] = v)
         .real_param("dz_raan", "rad", "Reference differential mean RAAN (formulation 1)", None, None, |m, _| m.p.dz_r[2], |m, _, v| m.p.dz_r[2] = v)
@@ -754,49 +514,47 @@ fn table() -> Vec<Variable<ControllerModel>> {
         .real_vec3("rhodot", "m/s", "Measured deputy velocity relative to the chief, Hill frame", Input, false, |m, k| m.m.rho_dot[k], Some(|m, k, v| m.m.rho_dot[k] = v))
         .real_vec3("r_c", "m", "Measured chief position, ECI", Input, false, |m, k| m.m.r_c[k], Some(|m, k, v| m.m.r_c[k] = v))
         .real_vec3("v_c", "m/s", "Measured chief velocity, ECI", Input, false, |m, k| m.m.v_c[k], Some(|m, k, v| m.m.v_c[k] = v))
-        .real_vec3("r_d", "m", "Measured deputy position, ECI (used by formulation 1)", Input, false, |m, k| m.deputy.0[k], Some(|m, k, v| m.deputy.0[k] = v))
-        .real_vec3("v_d", "m/s", "Measured deputy velocity, ECI (used by formulation 1)", Input, false, |m, k| m.deputy.1[k], Some(|m, k, v| m.deputy.1[k] = v))
-        .real("next_impulse_time", "s", "Time of the next impulse after this point (the horizon end when none is left)", Output, |m, _| m.cmd.next_impulse, None)
+        .real_vec3("r_d", "m", "Measured deputy position, ECI (used by formulation 1)", Input, false, |m, k| m.m.r_d[k], Some(|m, k, v| m.m.r_d[k] = v))
+        .real_vec3("v_d", "m/s", "Measured deputy velocity, ECI (used by formulation 1)", Input, false, |m, k| m.m.v_d[k], Some(|m, k, v| m.m.v_d[k] = v))
+        .real("next_impulse_time", "s", "Time of the next impulse after this point (when none is left: the end of the design window; the largest double for the asymptotic LQR, which has no horizon)", Output, |m, _| m.out.next_impulse, None)
         .discrete(1)
         .feedthrough(1, Feedthrough::All)
-        .real("q_m", "C/kg", "Commanded specific charge (eq. 20a), with P(t+) and the post-impulse error at an impulse time", Output, |m, _| m.cmd.q_m, None)
-        .real_vec3("dv", "m/s", "Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse", Output, true, |m, k| m.cmd.dv[k], None)
-        .integer("impulse_count", "Number of impulses commanded so far, including one at this point (wire to the plant's impulse_count)", Output, None, None, |m| m.fired as i64 + m.cmd.pending as i64, None)
-        .real_vec3("e_pos", "m", "Tracking error rho - rho_ref (eq. 17), before any impulse at this point", Output, false, |m, k| m.cmd.e_minus[k], None)
-        .real_vec3("e_vel", "m/s", "Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point", Output, false, |m, k| m.cmd.e_minus[k + 3], None)
-        .real_vec3("rho_ref", "m", "Reference relative position (eq. 12 or 14), Hill frame", Output, false, |m, k| m.cmd.rho_ref[k], None)
-        .real_vec3("rhodot_ref", "m/s", "Reference relative velocity (eq. 13 or 15), Hill frame", Output, false, |m, k| m.cmd.rho_dot_ref[k], None)
-        .real("J_running", "1", "Hybrid cost of eq. 18 accrued so far (trapezoid over communication points), without the terminal term", Output, |m, _| m.running_cost(), None)
-        .real("J", "1", "J_running plus the terminal term 1/2 e^T S e at this point (equals eq. 18 at t_f)", Output, |m, _| m.total_cost(), None)
-        .real("x_a", "m", "Mean-element error x = (z_d - z_c) - dz_r, semimajor axis (formulation 1, eq. 7)", Output, |m, _| m.cmd.x[0], None)
-        .real("x_i", "rad", "Mean-element error, inclination (formulation 1)", Output, |m, _| m.cmd.x[1], None)
-        .real("x_raan", "rad", "Mean-element error, RAAN (formulation 1)", Output, |m, _| m.cmd.x[2], None)
-        .real("x_q1", "1", "Mean-element error, q1 (formulation 1)", Output, |m, _| m.cmd.x[3], None)
-        .real("x_q2", "1", "Mean-element error, q2 (formulation 1)", Output, |m, _| m.cmd.x[4], None)
-        .real("x_lambda", "rad", "Mean-element error, mean latitude (formulation 1)", Output, |m, _| m.cmd.x[5], None)
+        .real("q_m", "C/kg", "Commanded specific charge (eq. 20a), with P(t+) and the post-impulse error at an impulse time", Output, |m, _| m.out.cmd.q_m, None)
+        .real_vec3("dv", "m/s", "Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse", Output, true, |m, k| m.out.cmd.dv[k], None)
+        .integer("impulse_count", "Number of impulses commanded so far, including one at this point (wire to the plant's impulse_count)", Output, None, None, |m| m.fired as i64 + m.out.pending as i64, None)
+        .real_vec3("e_pos", "m", "Tracking error rho - rho_ref (eq. 17), before any impulse at this point", Output, false, |m, k| m.out.cmd.e_minus[k], None)
+        .real_vec3("e_vel", "m/s", "Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point", Output, false, |m, k| m.out.cmd.e_minus[k + 3], None)
+        .real_vec3("rho_ref", "m", "Reference relative position (eq. 12 or 14), Hill frame", Output, false, |m, k| m.out.cmd.rho_ref[k], None)
+        .real_vec3("rhodot_ref", "m/s", "Reference relative velocity (eq. 13 or 15), Hill frame", Output, false, |m, k| m.out.cmd.rho_dot_ref[k], None)
+        .real("J_running", "1", "Hybrid cost of eq. 18 accrued so far (trapezoid over communication points), without the terminal term", Output, |m, _| m.cost.running(&m.out.cmd), None)
+        .real("J", "1", "J_running plus the terminal term 1/2 e^T S e at this point (equals eq. 18 at t_f)", Output, |m, _| m.cost.total(&m.out.cmd), None)
+        .real("x_a", "m", "Mean-element error x = (z_d - z_c) - dz_r, semimajor axis (formulation 1, eq. 7)", Output, |m, _| m.out.cmd.x[0], None)
+        .real("x_i", "rad", "Mean-element error, inclination (formulation 1)", Output, |m, _| m.out.cmd.x[1], None)
+        .real("x_raan", "rad", "Mean-element error, RAAN (formulation 1)", Output, |m, _| m.out.cmd.x[2], None)
+        .real("x_q1", "1", "Mean-element error, q1 (formulation 1)", Output, |m, _| m.out.cmd.x[3], None)
+        .real("x_q2", "1", "Mean-element error, q2 (formulation 1)", Output, |m, _| m.out.cmd.x[4], None)
+        .real("x_lambda", "rad", "Mean-element error, mean latitude (formulation 1)", Output, |m, _| m.out.cmd.x[5], None)
         .feedthrough(25, Feedthrough::All);
     t.build()
 }
 
 impl Model for ControllerModel {
     const IDENTIFIER: &'static str = "HybridLqrController";
-    const DESCRIPTION: &'static str = "Cartesian hybrid LQR (Vatankhahghadim & Damaren 2017): specific-charge command (Lorentz force) and impulsive thrusts tracking a circular or elliptic PCO";
+    const DESCRIPTION: &'static str = "Hybrid LQR of Lorentz-augmented formation flight: specific-charge command (Lorentz force) and impulsive thrusts; Cartesian (Vatankhahghadim & Damaren 2017) or mean-element (Sobiesiak & Damaren 2015) formulation";
     const EXPERIMENT: DefaultExperiment = DefaultExperiment { start: 0.0, stop: 59438.0, step: 0.1 };
 
     fn new() -> Self {
         Self {
             p: ControllerParams::default(),
             m: Measurement::default(),
-            deputy: (Vector3::zeros(), Vector3::zeros()),
-            law: None,
+            plan: None,
+            needs_deputy: false,
             t: 0.0,
             fired: 0,
-            cost_continuous: 0.0,
-            cost_impulses: 0.0,
-            pending_half_step: 0.0,
+            cost: HybridCost::default(),
             point_committed: false,
-            warned_inputs: false,
-            cmd: Command::default(),
+            warned: [false; 2],
+            out: Outputs::default(),
         }
     }
 
@@ -805,53 +563,61 @@ impl Model for ControllerModel {
         VARS.get_or_init(table)
     }
 
-    fn initialize(&mut self, start_time: f64, _log: &dyn Logger) -> Result<(), ModelError> {
-        self.p.validate()?;
-        let law = self.p.design()?;
-        self.fired = law.impulses().partition_point(|&tk| tk < start_time - 1e-6);
-        self.law = Some(law);
+    fn initialize(
+        &mut self,
+        start_time: f64,
+        stop_time: Option<f64>,
+        log: &dyn Logger,
+    ) -> Result<(), ModelError> {
+        self.refuse_inapplicable()?;
+        let config = self.p.config()?;
+        let mode = self.p.horizon_mode(&config, stop_time)?;
+        let plan = Plan::new(config, mode, start_time).map_err(|e| self.p.explain(&config, e))?;
+        if config.has_horizon() {
+            let t_f = config.horizon();
+            log.event(&match mode {
+                HorizonMode::Fixed => format!("horizon: fixed, one design on [0, {t_f:.1}] s"),
+                HorizonMode::Receding => format!(
+                    "horizon: receding, windows of {t_f:.1} s ({} orbits) designed as the run reaches them (stop time {})",
+                    self.p.horizon_orbits,
+                    stop_time.map_or("unknown".into(), |s| format!("{s} s"))
+                ),
+            });
+        }
+        self.needs_deputy = matches!(config.formulation, Formulation::MeanElement(_));
+        self.fired = plan.schedule().count_before(start_time);
+        self.plan = Some(plan);
         self.t = start_time;
-        self.cost_continuous = 0.0;
-        self.cost_impulses = 0.0;
-        self.pending_half_step = 0.0;
+        self.cost = HybridCost::default();
         self.point_committed = false;
-        self.warned_inputs = false;
+        self.warned = [false; 2];
         Ok(())
     }
 
     fn update_outputs(&mut self) {
-        let Some(law) = &self.law else { return };
-        let h = self.m.r_c.cross(&self.m.v_c).norm();
-        let deputy_ok = match law {
-            Law::Cartesian(_) => true,
-            Law::MeanElement(_) => {
-                self.deputy.0.norm() > 1.0 && self.deputy.0.cross(&self.deputy.1).norm() > 0.0
-            }
-        };
-        if !(self.m.r_c.norm() > 1.0 && h > 0.0 && h.is_finite() && deputy_ok) {
+        let Some(plan) = &self.plan else { return };
+        let schedule = plan.schedule();
+        let due = schedule.due(self.fired, self.t);
+        let next = |pending: bool| schedule.time(self.fired + pending as usize).unwrap_or(plan.window_end());
+        self.out = if self.m.usable(self.needs_deputy) {
+            let cmd = plan.law().command(self.t, &self.m, due);
+            Outputs { cmd, pending: due.is_some(), next_impulse: next(due.is_some()), valid: true }
+        } else {
             // No measurement yet: command nothing, keep any due impulse pending.
-            let next =
-                law.impulses().get(self.fired).copied().unwrap_or(self.p.horizon_orbits * self.p.period());
-            self.cmd = Command { next_impulse: next, ..Default::default() };
-            return;
-        }
-        self.cmd = match law {
-            Law::Cartesian(l) => self.cartesian(l),
-            Law::MeanElement(me) => self.mean_element(me),
+            Outputs { next_impulse: next(false), ..Default::default() }
         };
     }
 
     fn next_event_time(&self) -> Option<f64> {
-        self.law.as_ref().and_then(|l| l.impulses().get(self.fired + self.cmd.pending as usize).copied())
+        self.plan.as_ref().and_then(|p| p.schedule().time(self.fired + self.out.pending as usize))
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &dyn Logger) -> Result<(), ModelError> {
         // The outputs of this point are current (the FMI layer refreshes them before a step).
-        if self.law.is_none() {
-            return Err("controller not initialized".into());
-        }
-        let c = self.cmd;
-        if c.valid && !(c.q_m.is_finite() && c.dv.iter().all(|v| v.is_finite())) {
+        self.plan()?;
+        let o = self.out;
+        let c = o.cmd;
+        if o.valid && !(c.q_m.is_finite() && c.dv.iter().all(|v| v.is_finite())) {
             return Err(format!(
                 "the command at t = {t} s is not finite (q_m = {}, dv = {:?}): the measured states give no usable error (for formulation 1: no bound chief or deputy orbit for the mean elements)",
                 c.q_m,
@@ -860,12 +626,10 @@ impl Model for ControllerModel {
             .into());
         }
         self.commit_point();
-        if c.valid {
-            // The charge is held over the step (zero-order hold), so its term is exact.
-            self.cost_continuous += 0.5 * h * (0.5 * c.state_cost[1] + c.input_cost);
-            self.pending_half_step = 0.5 * h;
-        } else if !self.warned_inputs {
-            self.warned_inputs = true;
+        if o.valid {
+            self.cost.book_step(&c, h);
+        } else if !self.warned[0] {
+            self.warned[0] = true;
             log.warning(&format!(
                 "inputs {} are zero or not a usable orbit at t = {t} s: nothing is commanded until they are set (wire the plant's outputs of the same names)",
                 self.missing_inputs()
@@ -873,15 +637,37 @@ impl Model for ControllerModel {
         }
         self.point_committed = false;
         self.t = t + h;
+        let Some(plan) = self.plan.as_mut() else { return Err("controller not initialized".into()) };
+        match plan.advance(self.t) {
+            Ok(true) => log.event(&format!(
+                "receding horizon: window {} designed, [{:.1}, {:.1}] s",
+                plan.window(),
+                self.t,
+                plan.window_end()
+            )),
+            Ok(false) => {}
+            Err(e) => {
+                let config = self.p.config()?;
+                return Err(
+                    format!("receding horizon at t = {} s: {}", self.t, self.p.explain(&config, e)).into()
+                );
+            }
+        }
+        if plan.mode() == HorizonMode::Fixed && self.t > plan.window_end() + SAME_TIME && !self.warned[1] {
+            self.warned[1] = true;
+            log.warning(&format!(
+                "t = {} s is past the fixed horizon t_f = {:.1} s: the law now uses P = S and fires no impulses (set horizon_mode = 2 for the receding horizon)",
+                self.t,
+                plan.window_end()
+            ));
+        }
         Ok(())
     }
 
     /// Event mode: a due impulse fires now (its Δv is in the outputs the importer read); the
     /// importer then iterates once more so the plant's jump reaches the charge command.
     fn update_discrete_states(&mut self, log: &dyn Logger) -> Result<DiscreteUpdate, ModelError> {
-        if self.law.is_none() {
-            return Err("controller not initialized".into());
-        }
+        self.plan()?;
         let before = self.fired;
         self.commit_point();
         let fired = self.fired != before;
@@ -890,52 +676,70 @@ impl Model for ControllerModel {
                 "impulse {} commanded at t = {} s: dv = {:?} m/s (Hill)",
                 self.fired,
                 self.t,
-                self.cmd.dv.as_slice()
+                self.out.cmd.dv.as_slice()
             ));
         }
         Ok(DiscreteUpdate { needs_update: fired, ..Default::default() })
     }
 
     fn save_internal(&self, w: &mut ByteWriter) {
-        w.bool(self.law.is_some());
+        w.i64(match self.plan.as_ref().map(|p| p.mode()) {
+            None => 0,
+            Some(HorizonMode::Fixed) => 1,
+            Some(HorizonMode::Receding) => 2,
+        });
         w.f64(self.t);
         w.i64(self.fired as i64);
-        w.f64(self.cost_continuous);
-        w.f64(self.cost_impulses);
-        w.f64(self.pending_half_step);
+        for x in self.cost.to_array() {
+            w.f64(x);
+        }
         w.bool(self.point_committed);
     }
 
     fn load_internal(&mut self, r: &mut ByteReader, previous: &mut Self) -> Result<(), ModelError> {
-        let designed = r.bool()?;
+        let mode = r.i64()?;
         let (t, fired) = (r.f64()?, r.i64()?);
-        let (cc, ci, ph) = (r.f64()?, r.f64()?, r.f64()?);
+        let cost = [r.f64()?, r.f64()?, r.f64()?];
         let committed = r.bool()?;
         if !r.at_end() {
             return Err("FMU state: trailing bytes after the controller state".into());
         }
-        if !(t.is_finite() && cc.is_finite() && ci.is_finite() && ph.is_finite()) {
-            return Err("FMU state: the controller's time or cost is not finite".into());
+        let mode = match mode {
+            0 => None,
+            1 => Some(HorizonMode::Fixed),
+            2 => Some(HorizonMode::Receding),
+            m => return Err(format!("FMU state: unknown horizon mode {m}").into()),
+        };
+        let cost = HybridCost::from_array(cost)
+            .filter(|_| t.is_finite())
+            .ok_or("FMU state: the controller's time or cost is not finite")?;
+        // The design is a function of the parameters, the mode and the window: take the previous
+        // instance's over when they agree, otherwise redo it (it is never stored in the bytes).
+        let mut fresh = None;
+        let mut reuse = false;
+        if let Some(mode) = mode {
+            self.refuse_inapplicable()?;
+            let config = self.p.config()?;
+            reuse = previous.p == self.p
+                && previous.plan.as_ref().is_some_and(|p| p.mode() == mode && p.covers(t));
+            if !reuse {
+                fresh = Some(Plan::new(config, mode, t).map_err(|e| self.p.explain(&config, e))?);
+            }
         }
-        if designed {
-            // The same validation as initialization before the law is designed again.
-            self.p.validate()?;
+        let schedule = fresh.as_ref().or(previous.plan.as_ref().filter(|_| reuse)).map(|p| *p.schedule());
+        let limit = schedule.map_or(0, |s| s.count_before(t) + 1);
+        if fired < 0 || fired as usize > limit {
+            return Err(format!(
+                "FMU state: {fired} impulses fired by t = {t} s, the schedule has at most {limit}"
+            )
+            .into());
         }
-        // The designed law is a function of the parameters: take it over when they are unchanged,
-        // otherwise redo it (it is never stored in the bytes).
-        let reuse = designed && previous.p == self.p && previous.law.is_some();
-        let law = if designed && !reuse { Some(self.p.design()?) } else { None };
-        let n = if reuse { previous.law.as_ref() } else { law.as_ref() }.map_or(0, |l| l.impulses().len());
-        if fired < 0 || fired as usize > n {
-            return Err(format!("FMU state: {fired} impulses fired, the schedule has {n}").into());
-        }
-        // Only now, with the state accepted, is the previous instance's law taken.
-        self.law = if reuse { previous.law.take() } else { law };
+        // Only now, with the state accepted, is the previous instance's design taken.
+        self.plan = if reuse { previous.plan.take() } else { fresh };
+        self.needs_deputy = self.p.formulation == 1;
         self.t = t;
         self.fired = fired as usize;
-        self.cost_continuous = cc;
-        self.cost_impulses = ci;
-        self.pending_half_step = ph;
+        self.cost = cost;
         self.point_committed = committed;
         Ok(())
     }

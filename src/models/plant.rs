@@ -84,8 +84,8 @@ impl PlantParams {
     /// Validates every parameter; the error names the variable.
     pub fn validate(&self) -> Result<(), String> {
         let g = &self.gravity;
-        g.validate()?;
-        self.field.validate()?;
+        g.validate().map_err(|e| super::named(&e))?;
+        self.field.validate().map_err(|e| super::named(&e))?;
         for (name, v, ok) in [
             ("rk4_step", self.rk4_step, self.rk4_step >= 1e-6),
             ("rel_tol", self.rel_tol, self.rel_tol > 0.0),
@@ -101,7 +101,7 @@ impl PlantParams {
                 return Err(format!("deputy_{name}_* = {:?} must be finite", v.as_slice()));
             }
         }
-        self.chief.validate("chief_", g.r_e)?;
+        self.chief.validate(g.r_e).map_err(|e| super::named(&e))?;
         if !(0..=1).contains(&self.integrator) {
             return Err(format!("integrator = {} must be 0 (RK4) or 1 (DOP853)", self.integrator));
         }
@@ -186,7 +186,19 @@ pub const WARN_DV: f64 = 100.0;
 /// h⁴, from 8e-6 m per orbit at 0.1 s (the J2 test) to about 1 m at T/3000 (2 s at 7092 km).
 pub const WARN_RK4_FRACTION: f64 = 1.0 / 3000.0;
 
-impl super::HasField for PlantModel {
+impl super::SharedParams for PlantModel {
+    fn chief(&self) -> &ChiefOrbit {
+        &self.p.chief
+    }
+    fn chief_mut(&mut self) -> &mut ChiefOrbit {
+        &mut self.p.chief
+    }
+    fn gravity(&self) -> &GravityParams {
+        &self.p.gravity
+    }
+    fn gravity_mut(&mut self) -> &mut GravityParams {
+        &mut self.p.gravity
+    }
     fn field(&self) -> &DipoleParams {
         &self.p.field
     }
@@ -240,19 +252,14 @@ impl PlantModel {
 fn table() -> Vec<Variable<PlantModel>> {
     use Causality::{Input, Local, Output, Parameter};
     let mut t = Table::<PlantModel>::default();
-    t.real_param("chief_a", "m", "Chief initial semimajor axis", None, None, |m, _| m.p.chief.a, |m, _, v| m.p.chief.a = v)
-        .real_param("chief_e", "1", "Chief initial eccentricity (0 <= e < 1)", Some(0.0), Some(kepler::MAX_ECCENTRICITY), |m, _| m.p.chief.e, |m, _, v| m.p.chief.e = v)
-        .real_param("chief_i", "rad", "Chief initial inclination", Some(0.0), Some(std::f64::consts::PI), |m, _| m.p.chief.i, |m, _, v| m.p.chief.i = v)
-        .real_param("chief_raan", "rad", "Chief initial right ascension of the ascending node", None, None, |m, _| m.p.chief.raan, |m, _, v| m.p.chief.raan = v)
-        .real_param("chief_argp", "rad", "Chief initial argument of perigee", None, None, |m, _| m.p.chief.argp, |m, _, v| m.p.chief.argp = v)
-        .real_param("chief_M0", "rad", "Chief mean anomaly at the start time (0: the run starts at perigee passage)", None, None, |m, _| m.p.chief.m0, |m, _, v| m.p.chief.m0 = v)
-        .real_vec3("deputy_rho0", "m", "Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal)", Parameter, false, |m, k| m.p.rho0[k], Some(|m, k, v| m.p.rho0[k] = v))
+    super::shared_parameters(
+        &mut t,
+        "initial",
+        "Chief mean anomaly at the start time (0: the run starts at perigee passage)",
+        kepler::MAX_ECCENTRICITY,
+    );
+    t.real_vec3("deputy_rho0", "m", "Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal)", Parameter, false, |m, k| m.p.rho0[k], Some(|m, k, v| m.p.rho0[k] = v))
         .real_vec3("deputy_rhodot0", "m/s", "Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b)", Parameter, false, |m, k| m.p.rho_dot0[k], Some(|m, k, v| m.p.rho_dot0[k] = v))
-        .real_param("mu", "m3/s2", "Earth gravitational parameter", None, None, |m, _| m.p.gravity.mu, |m, _, v| m.p.gravity.mu = v)
-        .real_param("R_e", "m", "Earth equatorial radius (J2 reference radius and surface for the perigee check)", None, None, |m, _| m.p.gravity.r_e, |m, _, v| m.p.gravity.r_e = v)
-        .real_param("J2", "1", "Second zonal harmonic of the Earth's gravity field", None, None, |m, _| m.p.gravity.j2, |m, _, v| m.p.gravity.j2 = v);
-    super::field_parameters(&mut t);
-    t
         .boolean("chief_mean_elements", "The chief_* elements are Brouwer mean elements (first order, Schaub & Junkins App. F), converted to osculating at initialization", Parameter, |m| m.p.chief_mean as i64, Some(|m, v| m.p.chief_mean = v != 0))
         .boolean("enable_J2", "Include the J2 perturbation on chief and deputy", Parameter, |m| m.p.j2 as i64, Some(|m, v| m.p.j2 = v != 0))
         .boolean("enable_lorentz", "Include the Lorentz force on the charged deputy", Parameter, |m| m.p.lorentz as i64, Some(|m, v| m.p.lorentz = v != 0))
@@ -321,7 +328,12 @@ impl Model for PlantModel {
         VARS.get_or_init(table)
     }
 
-    fn initialize(&mut self, start_time: f64, log: &dyn Logger) -> Result<(), ModelError> {
+    fn initialize(
+        &mut self,
+        start_time: f64,
+        _stop_time: Option<f64>,
+        log: &dyn Logger,
+    ) -> Result<(), ModelError> {
         self.p.validate()?;
         self.plant = Some(self.p.build(start_time));
         self.warned = [false; 2];

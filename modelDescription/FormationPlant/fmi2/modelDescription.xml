@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FormationPlant" guid="{4fbcfe80-9fcd-7886-4b9d-198f8a24005f}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" author="The lorentz_formation contributors" version="0.1.0" copyright="Copyright (c) 2026 The lorentz_formation contributors" license="MIT OR Apache-2.0" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="2">
+<fmiModelDescription fmiVersion="2.0" modelName="FormationPlant" guid="{e5f94b86-cdc6-b14e-8d4c-c30fa89f7c37}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" author="The lorentz_formation contributors" version="0.1.0" copyright="Copyright (c) 2026 The lorentz_formation contributors" license="MIT OR Apache-2.0" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="2">
   <ModelExchange modelIdentifier="FormationPlant" completedIntegratorStepNotNeeded="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"/>
   <CoSimulation modelIdentifier="FormationPlant" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"/>
   <UnitDefinitions>
@@ -42,50 +42,50 @@
     <ScalarVariable name="chief_M0" valueReference="5" description="Chief mean anomaly at the start time (0: the run starts at perigee passage)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="deputy_rho0_x" valueReference="6" description="Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal), x component" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1000.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="deputy_rho0_y" valueReference="7" description="Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal), y component" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="deputy_rho0_z" valueReference="8" description="Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal), z component" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1818.181818181818"/>
-    </ScalarVariable>
-    <ScalarVariable name="deputy_rhodot0_x" valueReference="9" description="Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b), x component" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="0.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="deputy_rhodot0_y" valueReference="10" description="Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b), y component" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="-2.4789898282681544"/>
-    </ScalarVariable>
-    <ScalarVariable name="deputy_rhodot0_z" valueReference="11" description="Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b), z component" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="0.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="mu" valueReference="12" description="Earth gravitational parameter" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mu" valueReference="6" description="Earth gravitational parameter mu (eq. 6)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3/s2" start="398600000000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="R_e" valueReference="13" description="Earth equatorial radius (J2 reference radius and surface for the perigee check)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="R_e" valueReference="7" description="Earth equatorial radius R_e: J2 reference radius (eq. 8) and the surface of the perigee check" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="6378000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="J2" valueReference="14" description="Second zonal harmonic of the Earth's gravity field" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="J2" valueReference="8" description="Second zonal harmonic J2 of the Earth's gravity (eq. 8; in the controller: the secular drift of the nominal orbit of each receding-horizon window, and formulation 1's mean-element map and drift)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="0.001083"/>
     </ScalarVariable>
-    <ScalarVariable name="omega_E" valueReference="15" description="Earth rotation rate (field co-rotation and v_rel = v - omega_E x r)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="omega_E" valueReference="9" description="Earth rotation rate (field co-rotation and v_rel = v - omega_E x r)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" displayUnit="deg/s" start="7.2921159e-5"/>
     </ScalarVariable>
-    <ScalarVariable name="B0" valueReference="16" description="Dipole field strength at the magnetic equator on the reference sphere (default DGRF 1975: 30696 nT)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="B0" valueReference="10" description="Dipole field strength at the magnetic equator on the reference sphere (default DGRF 1975: 30696 nT)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="T" start="3.0696e-5"/>
     </ScalarVariable>
-    <ScalarVariable name="R_B" valueReference="17" description="Reference radius of the dipole field (IGRF: 6371.2 km)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="R_B" valueReference="11" description="Reference radius of the dipole field (IGRF: 6371.2 km)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="6371200.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dipole_coelevation" valueReference="18" description="Coelevation of the dipole axis (southern-pointing, direction of g11, h11, g10) in the Earth-fixed frame (DGRF 1975: 168.7 deg)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dipole_coelevation" valueReference="12" description="Coelevation of the dipole axis (southern-pointing, direction of g11, h11, g10) in the Earth-fixed frame (DGRF 1975: 168.7 deg)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" start="2.9443704481144337"/>
     </ScalarVariable>
-    <ScalarVariable name="dipole_longitude" valueReference="19" description="East longitude of the dipole axis in the Earth-fixed frame (DGRF 1975: 109.5 deg)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dipole_longitude" valueReference="13" description="East longitude of the dipole axis in the Earth-fixed frame (DGRF 1975: 109.5 deg)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" start="1.911135530933791"/>
     </ScalarVariable>
-    <ScalarVariable name="greenwich_angle0" valueReference="20" description="Greenwich sidereal angle at t = 0" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="greenwich_angle0" valueReference="14" description="Greenwich sidereal angle at t = 0" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="deputy_rho0_x" valueReference="15" description="Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal), x component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="deputy_rho0_y" valueReference="16" description="Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal), y component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="deputy_rho0_z" valueReference="17" description="Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal), z component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1818.181818181818"/>
+    </ScalarVariable>
+    <ScalarVariable name="deputy_rhodot0_x" valueReference="18" description="Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b), x component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="deputy_rhodot0_y" valueReference="19" description="Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b), y component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" start="-2.4789898282681544"/>
+    </ScalarVariable>
+    <ScalarVariable name="deputy_rhodot0_z" valueReference="20" description="Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b), z component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="chief_mean_elements" valueReference="21" description="The chief_* elements are Brouwer mean elements (first order, Schaub &amp; Junkins App. F), converted to osculating at initialization" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
