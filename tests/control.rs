@@ -8,8 +8,8 @@ use lorentz_formation::control::hybrid_lqr::{
     Eq16Reading, HybridLqr, Reference, RiccatiGrid, Weights, impulse_times,
 };
 use lorentz_formation::control::linear_model::{CartesianModel, KeplerOrbit, b_ds};
-use lorentz_formation::control::riccati::Side;
-use nalgebra::{Matrix3, Vector6};
+use lorentz_formation::control::riccati::{RiccatiMethod, Side};
+use nalgebra::{Matrix3, Matrix6, Vector6};
 use std::f64::consts::FRAC_PI_4;
 
 fn paper2_orbit() -> KeplerOrbit {
@@ -33,7 +33,15 @@ fn design(per_orbit: usize, orbits: f64, h: f64, store_every: usize) -> HybridLq
     let t_f = orbits * orbit.period();
     let impulses = impulse_times(per_orbit, 0.0, orbit.period(), t_f);
     let reference = Reference::Elliptic { r_pco: 2000.0, reading: Eq16Reading::Nominal };
-    HybridLqr::design(model, orbit, reference, weights, impulses, t_f, RiccatiGrid { step: h, store_every })
+    HybridLqr::design(
+        model,
+        orbit,
+        reference,
+        weights,
+        impulses,
+        t_f,
+        RiccatiGrid { step: h, store_every, method: Default::default() },
+    )
 }
 
 /// Closes the loop on ė = A e + B_ct u (eq. 10a) with the jumps of eq. 10b, RK4 at step `dt`,
@@ -102,4 +110,76 @@ fn riccati_pass_converges_with_step() {
         worst = worst.max((pc - pf).norm() / pf.norm());
     }
     assert!(worst < 1e-6, "P(t) with 2 s vs 1 s RK4 steps differs by {worst:e} relative");
+}
+
+/// Paper 1 Fig. 7, polar, R_k = 1e8 (scenarios/paper1_fig7_polar_impulsive_rk1e8.toml), designed
+/// with δa in metres (Scaling::Si, me_scaling = 1): the closed loop is so stiff (peak rate ≈ 2325
+/// 1/s) that RK4 diverges at 1 s steps; Radau IIA gives finite designs at 1 s and 10 s steps
+/// whose cost-to-go P(0⁻) is positive semidefinite, as any cost-to-go is. (The two P(0⁻) differ
+/// by ≈ 2e-4 relative, and each from a 0.1 s design by ≈ 7e-4: P turns within fractions of a
+/// second after each jump and where B̃'s δa entry changes sign, which no step of 0.1 s or more
+/// resolves.)
+#[test]
+fn paper1_fig7_si_design_is_finite_with_radau() {
+    use lorentz_formation::astro::constants::GravityParams;
+    use lorentz_formation::control::asymptotic_lqr::{MeanElementHybrid, Scaling};
+    use lorentz_formation::control::mean_element_model::MeanElementModel;
+    use lorentz_formation::scenario::Scenario;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/paper1_fig7_polar_impulsive_rk1e8.toml");
+    let scenario = Scenario::load(&path).unwrap();
+    let c = scenario.controller.unwrap();
+    let v = |name: &str| c[name].as_f64();
+    let chief = InitialElements {
+        a: v("chief_a"),
+        e: v("chief_e"),
+        i: v("chief_i"),
+        raan: v("chief_raan"),
+        argp: v("chief_argp"),
+        m0: v("chief_M0"),
+    };
+    let dz_r = Vector6::from_iterator(["dz_a", "dz_i", "dz_raan", "dz_q1", "dz_q2", "dz_lambda"].map(v));
+    let design = |method, step| {
+        let model = MeanElementModel::new(
+            GravityParams::default(),
+            DipoleParams::default(),
+            chief.nonsingular() + dz_r,
+        );
+        let t_f = v("horizon_orbits") * model.period();
+        let impulses =
+            impulse_times(v("impulses_per_orbit") as usize, v("first_impulse"), model.period(), t_f);
+        let grid = RiccatiGrid { step, store_every: 10, method };
+        let start = std::time::Instant::now();
+        let d = MeanElementHybrid::design(
+            model,
+            Scaling::Si,
+            v("me_Q"),
+            v("me_R"),
+            v("me_R_k"),
+            impulses,
+            t_f,
+            grid,
+        );
+        println!(
+            "{method:?} at {step} s: {:.3} s, finite {}",
+            start.elapsed().as_secs_f64(),
+            d.riccati.is_finite()
+        );
+        d
+    };
+    assert!(
+        !design(RiccatiMethod::Rk4, 1.0).riccati.is_finite(),
+        "RK4 at 1 s no longer diverges: the test is moot"
+    );
+    let p0 = |step| {
+        let d = design(RiccatiMethod::Radau5, step);
+        assert!(d.riccati.is_finite(), "Radau at {step} s");
+        d.riccati.p(0.0, Side::Before)
+    };
+    let (fine, coarse): (Matrix6<f64>, Matrix6<f64>) = (p0(1.0), p0(10.0));
+    for p in [&fine, &coarse] {
+        let eig = p.symmetric_eigenvalues();
+        assert!(eig.min() >= -1e-12 * eig.max(), "P(0⁻) is not positive semidefinite: {eig}");
+    }
+    println!("P(0⁻), 10 s vs 1 s steps: {:.3e} relative", (coarse - fine).norm() / fine.norm());
 }

@@ -207,7 +207,8 @@ impl MeanElementHybrid {
             r,
         };
         let imp = |t: f64| Self::impulse_problem_of(&model, &d, r_k, t);
-        let riccati = super::riccati::HybridRiccati::solve(
+        let riccati = super::riccati::HybridRiccati::solve_with(
+            grid.method,
             &cont,
             &imp,
             &Matrix6::zeros(),

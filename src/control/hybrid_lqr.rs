@@ -3,7 +3,7 @@
 
 use super::linear_model::{CartesianModel, KeplerOrbit, b_ds};
 use super::reference;
-use super::riccati::{ContinuousProblem, HybridRiccati, ImpulseProblem, Side};
+use super::riccati::{ContinuousProblem, HybridRiccati, ImpulseProblem, RiccatiMethod, Side};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 /// How eq. 16 obtains the chief's l and e.
@@ -73,10 +73,12 @@ pub struct HybridLqr {
 /// Integration and storage grid of the Riccati pass.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RiccatiGrid {
-    /// RK4 step [s].
+    /// Integration step [s].
     pub step: f64,
     /// P is stored every this many steps.
     pub store_every: usize,
+    /// Integrator of eq. 19a (default RK4; Radau IIA for stiff weights).
+    pub method: RiccatiMethod,
 }
 
 /// Impulse times t_k = t_first + k T/N in [0, t_f) (paper 2, Sec. 4.2 and 4.4).
@@ -101,7 +103,8 @@ impl HybridLqr {
     ) -> HybridLqr {
         let b = |t: f64| model.b_ct(t);
         let cont = ContinuousProblem { a: model.a_ct(), b: &b, q: weights.q_ct, r: weights.r_ct };
-        let riccati = HybridRiccati::solve(
+        let riccati = HybridRiccati::solve_with(
+            grid.method,
             &cont,
             &|_| weights.impulse_problem(),
             &weights.s,

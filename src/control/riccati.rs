@@ -1,9 +1,11 @@
 //! The hybrid Riccati solution (paper 2, eq. 19a–19b): eq. 19a integrated backward from
-//! P(t_f) = S with fixed-step RK4, the jump of eq. 19b applied at every impulse time. Stored as
-//! the 21 upper-triangle entries of P and Ṗ at the nodes, interpolated by cubic Hermite
-//! polynomials (fourth-order accurate, like the integration).
+//! P(t_f) = S, the jump of eq. 19b applied at every impulse time. Two integrators: fixed-step RK4
+//! (the reference for non-stiff weights) and the L-stable Radau IIA method (stiff weights, e.g.
+//! the paper 1 hybrid design with δa in metres). Stored as the 21 upper-triangle
+//! entries of P and Ṗ at the nodes, interpolated by cubic Hermite polynomials (fourth-order
+//! accurate, like both integrations).
 
-use nalgebra::{Matrix3, Matrix6, Matrix6x3, Vector6};
+use nalgebra::{Matrix3, Matrix6, Matrix6x3, SMatrix, Vector6};
 
 /// Upper triangle of a symmetric 6×6 matrix.
 type Packed = [f64; 21];
@@ -89,6 +91,346 @@ impl ImpulseProblem {
     }
 }
 
+/// How eq. 19a is integrated between impulses (the jumps of eq. 19b and the stored nodes are the
+/// same for both).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RiccatiMethod {
+    /// Classical RK4 on eq. 19a: fourth order, explicit, so it diverges once the step exceeds
+    /// about 2.8 over the fastest closed-loop rate (stiff weights).
+    #[default]
+    Rk4,
+    /// The 3-stage Radau IIA collocation method (Hairer & Wanner's RADAU5) on eq. 19a: fifth order,
+    /// L-stable and stiffly accurate, so a step far longer than the fastest closed-loop time
+    /// constant stays stable and lands on the quasi-steady P(t) of the fast modes; its stage
+    /// equations are solved by simplified Newton iterations with the Lyapunov-operator Jacobian.
+    /// Across the fast transient after S or a jump (eq. 19b) Newton starts from the exact flow of
+    /// the frozen Hamiltonian system (Davison–Maki), or the step is halved. Features of P(t)
+    /// narrower than the step (stiff weights) are not resolved, only passed stably.
+    Radau5,
+}
+
+/// Work of one [`RiccatiMethod::Radau5`] step in RK4 steps on the same problem (Jacobian, two
+/// 21×21 factorizations, 3–5 Newton iterations): measured 11–17 on the paper 2 Sec. 4.2 design,
+/// 5–7 on the paper 1 Fig. 7 design, whose B̃(t) is dearer (release build).
+pub const RADAU5_STEP_COST: f64 = 17.0;
+
+/// Extra work of [`RiccatiMethod::Radau5`] per segment between impulses, in RK4 steps: the halved
+/// steps and predictor starts across the fast transient after each jump (eq. 19b) and other sharp
+/// turns of P; measured ≈ 3000 on the stiff paper 1 Fig. 7 design with δa in metres (none on
+/// paper 2's).
+pub const RADAU5_SEGMENT_COST: f64 = 3000.0;
+
+type Vector21 = nalgebra::SVector<f64, 21>;
+type Matrix21 = SMatrix<f64, 21, 21>;
+
+/// Radau IIA (s = 3) nodes c, the inverse A⁻¹ of its coefficient matrix and A⁻¹ = T Λ T⁻¹ with
+/// Λ = diag(γ, [[α, −β], [β, α]]) (the eigenvalues of A⁻¹: γ and α ± iβ).
+mod radau {
+    pub const SQRT6: f64 = 2.449_489_742_783_178;
+    pub const C: [f64; 3] = [(4.0 - SQRT6) / 10.0, (4.0 + SQRT6) / 10.0, 1.0];
+    pub const GAMMA: f64 = 3.637_834_252_744_496;
+    pub const ALPHA: f64 = 2.681_082_873_627_752;
+    pub const BETA: f64 = 3.050_430_199_247_410_6;
+    pub const T: [[f64; 3]; 3] = [
+        [0.094_438_762_488_975_24, -0.141_255_295_020_954_2, -0.030_029_194_105_147_424],
+        [0.250_213_122_965_333_3, 0.204_129_352_293_799_93, 0.382_942_112_757_261_9],
+        [1.0, 1.0, 0.0],
+    ];
+    pub const T_INV: [[f64; 3]; 3] = [
+        [4.178_718_591_551_904, 0.327_682_820_761_062_39, 0.523_376_445_499_449_5],
+        [-4.178_718_591_551_904, -0.327_682_820_761_062_39, 0.476_623_554_500_550_45],
+        [-0.502_872_634_945_786_9, 2.571_926_949_855_605, -0.596_039_204_828_224_9],
+    ];
+
+    /// The coefficient matrix A of the method.
+    pub fn a() -> [[f64; 3]; 3] {
+        let s = SQRT6;
+        [
+            [(88.0 - 7.0 * s) / 360.0, (296.0 - 169.0 * s) / 1800.0, (-2.0 + 3.0 * s) / 225.0],
+            [(296.0 + 169.0 * s) / 1800.0, (88.0 + 7.0 * s) / 360.0, (-2.0 - 3.0 * s) / 225.0],
+            [(16.0 - s) / 36.0, (16.0 + s) / 36.0, 1.0 / 9.0],
+        ]
+    }
+
+    /// A⁻¹.
+    pub fn a_inv() -> [[f64; 3]; 3] {
+        let m = nalgebra::Matrix3::from_fn(|i, j| a()[i][j]).try_inverse().expect("A is invertible");
+        std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+    }
+}
+
+/// Most Newton iterations per Radau step.
+const NEWTON_ITERATIONS: usize = 40;
+/// A Newton iteration contracting slower than this takes the Jacobian anew.
+const SLOW_CONTRACTION: f64 = 0.5;
+/// Newton stops once the estimated error of the stage values, relative to √(P_ii P_jj), is below this.
+const NEWTON_TOLERANCE: f64 = 1e-13;
+/// Largest scaled distance (as in [`NEWTON_TOLERANCE`]) of a Radau step started from the
+/// frozen-Hamiltonian predictor to that predictor.
+const PREDICTOR_TRUST: f64 = 0.5;
+/// Largest Frobenius norm of the sub-step Hamiltonian whose exponential is taken directly
+/// in [`ContinuousProblem::frozen_flow`]; the flow over the whole interval follows by doubling.
+const SUBSTEP_NORM: f64 = 0.25;
+/// A Radau step that fails is halved, to at most 2⁻⁴⁰ of itself ...
+const MAX_SPLIT_DEPTH: u32 = 40;
+/// ... and at most this many times in all (a step that fails everywhere gives NaN, not 2⁴⁰ steps).
+const MAX_SPLITS: u32 = 200;
+
+type Matrix12 = SMatrix<f64, 12, 12>;
+
+/// The flow of d/dt [x; λ] = [[A, −G], [−Q, −Aᵀ]] [x; λ] over [t₀, t₁] in scattering form:
+/// x(t₁) = Φ x(t₀) − Ĝ λ(t₁), λ(t₀) = Q̂ x(t₀) + Φᵀ λ(t₁), Ĝ and Q̂ symmetric positive semidefinite.
+struct Scattering {
+    phi: Matrix6<f64>,
+    g: Matrix6<f64>,
+    q: Matrix6<f64>,
+}
+
+fn sym(m: Matrix6<f64>) -> Matrix6<f64> {
+    (m + m.transpose()) * 0.5
+}
+
+impl Scattering {
+    /// From the forward flow Ψ = [[Ψ11, Ψ12], [Ψ21, Ψ22]] of a short interval (Ψ22 near I).
+    fn from_flow(psi: &Matrix12) -> Option<Scattering> {
+        let inv22 = psi.fixed_view::<6, 6>(6, 6).into_owned().try_inverse()?;
+        Some(Scattering {
+            phi: inv22.transpose(),
+            g: sym(-(psi.fixed_view::<6, 6>(0, 6) * inv22)),
+            q: sym(-(inv22 * psi.fixed_view::<6, 6>(6, 0))),
+        })
+    }
+
+    /// The flow over twice the interval (structure-preserving doubling; I + Ĝ Q̂ is invertible).
+    fn doubled(&self) -> Option<Scattering> {
+        let lu = (Matrix6::identity() + self.g * self.q).lu();
+        let w = lu.solve(&self.phi)?;
+        let v = lu.solve(&self.g)?;
+        Some(Scattering {
+            phi: self.phi * w,
+            g: sym(self.g + self.phi * v * self.phi.transpose()),
+            q: sym(self.q + self.phi.transpose() * self.q * w),
+        })
+    }
+
+    /// λ(t₀) = P(t₀) x(t₀) from λ(t₁) = P(t₁) x(t₁): P(t₀) = Q̂ + Φᵀ P(t₁) (I + Ĝ P(t₁))⁻¹ Φ.
+    fn apply(&self, p: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+        let z = (Matrix6::identity() + self.g * p).lu().solve(&self.phi)?;
+        Some(sym(self.q + self.phi.transpose() * p * z))
+    }
+}
+
+impl ContinuousProblem<'_> {
+    /// Eq. 19a in backward time s = t_f − t (dP/ds = −Ṗ) on the packed upper triangle.
+    fn backward_rate(&self, b: &Vector6<f64>, p: &Vector21) -> Vector21 {
+        let p = unpack(&p.data.0[0]);
+        Vector21::from(pack(&-self.p_dot_with(b, &p)))
+    }
+
+    /// Jacobian of [`Self::backward_rate`] at P: the Lyapunov operator δP ↦ δP A_cl + A_clᵀ δP with
+    /// A_cl = A − b R⁻¹ bᵀ P, as a 21×21 matrix on the packed upper triangle.
+    fn backward_jacobian(&self, b: &Vector6<f64>, p: &Matrix6<f64>) -> Matrix21 {
+        let a_cl = self.a - b * (b.transpose() * p) / self.r;
+        let mut jac = Matrix21::zeros();
+        let mut k = 0;
+        for i in 0..6 {
+            for j in i..6 {
+                let mut e = Matrix6::zeros();
+                e[(i, j)] = 1.0;
+                e[(j, i)] = 1.0;
+                jac.set_column(k, &Vector21::from(pack(&(e * a_cl + a_cl.transpose() * e))));
+                k += 1;
+            }
+        }
+        jac
+    }
+
+    /// P(t₁ − h) from P(t₁) = p for B_ct frozen at b: the exact flow of the frozen Hamiltonian
+    /// system (Davison–Maki), built without forming e^{λh}: a sub-step's exponential in
+    /// scattering form, doubled up to h. Stable and positive semidefinite at any h; first order in
+    /// h where b(t) varies, so only the start of a stiff Radau step that Newton cannot find alone.
+    fn frozen_flow(&self, b: &Vector6<f64>, h: f64, p: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+        let ham = self.hamiltonian(b);
+        let norm = ham.norm() * h;
+        if !norm.is_finite() {
+            return None;
+        }
+        let doublings = if norm > SUBSTEP_NORM { (norm / SUBSTEP_NORM).log2().ceil() as i32 } else { 0 };
+        let mut flow = Scattering::from_flow(&(ham * (h * 0.5f64.powi(doublings))).exp())?;
+        for _ in 0..doublings {
+            flow = flow.doubled()?;
+        }
+        flow.apply(p)
+    }
+
+    /// The Hamiltonian matrix [[A, −b R⁻¹ bᵀ], [−Q, −Aᵀ]] of eq. 19a for a given B_ct.
+    fn hamiltonian(&self, b: &Vector6<f64>) -> Matrix12 {
+        let mut h = Matrix12::zeros();
+        h.fixed_view_mut::<6, 6>(0, 0).copy_from(&self.a);
+        h.fixed_view_mut::<6, 6>(0, 6).copy_from(&(-(b * b.transpose()) / self.r));
+        h.fixed_view_mut::<6, 6>(6, 0).copy_from(&(-self.q));
+        h.fixed_view_mut::<6, 6>(6, 6).copy_from(&(-self.a.transpose()));
+        h
+    }
+
+    /// P(t₁ − h) = `next` from P(t₁) = p is within what any solution of eq. 19a can be: 0 ⪯ P(t₁ − h)
+    /// ⪯ the cost-to-go without control, whose trace is at most e^{2‖A‖h} (tr P(t₁) + h tr Q)
+    /// (diagonal and trace checked, with a margin for rounding and truncation).
+    fn plausible(&self, next: &Matrix6<f64>, p: &Matrix6<f64>, h: f64) -> bool {
+        let bound = (2.0 * self.a.norm() * h).exp() * (p.trace().max(0.0) + h * self.q.trace());
+        next.trace() <= 1.01 * bound && next.diagonal().iter().all(|&x| x >= -1e-9 * bound)
+    }
+
+    /// One [`RiccatiMethod::Radau5`] step: P(t₁ − h) from P(t₁) = p, NaN if it fails.
+    fn radau5_step(&self, t1: f64, h: f64, p: &Matrix6<f64>) -> Matrix6<f64> {
+        let mut budget = MAX_SPLITS;
+        self.radau5_split(t1, h, p, 0, &mut budget).unwrap_or_else(|| Matrix6::repeat(f64::NAN))
+    }
+
+    /// A Radau step. Newton starts from Z = 0 and must contract (θ ≤ 1/2) with the Jacobian at
+    /// P(t₁), so it stays near P(t₁) and cannot reach another root of the quadratic stage
+    /// equations. Where it does not (a step across the fast transient after P(t_f) = S or a jump,
+    /// or where the quasi-steady P turns quickly), it starts again from the frozen-Hamiltonian
+    /// flow at the three stage times, retaking the Jacobian as needed, and must land near that
+    /// flow; else the step is done as two halves, recursively.
+    fn radau5_split(
+        &self,
+        t1: f64,
+        h: f64,
+        p: &Matrix6<f64>,
+        depth: u32,
+        budget: &mut u32,
+    ) -> Option<Matrix6<f64>> {
+        if !p.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let b: [Vector6<f64>; 3] = std::array::from_fn(|j| (self.b)(t1 - radau::C[j] * h));
+        let y0 = Vector21::from(pack(p));
+        if let Some(next) =
+            self.radau5_newton(&b, h, p, [Vector21::zeros(); 3], false).filter(|y| self.plausible(y, p, h))
+        {
+            return Some(next);
+        }
+        let predicted: Option<Vec<Matrix6<f64>>> =
+            radau::C.iter().map(|&c| self.frozen_flow(&(self.b)(t1 - 0.5 * c * h), c * h, p)).collect();
+        if let Some(predicted) = predicted {
+            let z = std::array::from_fn(|j| Vector21::from(pack(&predicted[j])) - y0);
+            if let Some(next) = self.radau5_newton(&b, h, p, z, true)
+                && self.plausible(&next, p, h)
+                && scaled_distance(&next, &predicted[2]) <= PREDICTOR_TRUST
+            {
+                return Some(next);
+            }
+        }
+        if depth >= MAX_SPLIT_DEPTH || *budget == 0 {
+            return None;
+        }
+        *budget -= 1;
+        let mid = self.radau5_split(t1, 0.5 * h, p, depth + 1, budget)?;
+        self.radau5_split(t1 - 0.5 * h, 0.5 * h, &mid, depth + 1, budget)
+    }
+
+    /// Solves the Radau IIA stage equations Z = h (A ⊗ I) F(y₀ + Z) from `z` by simplified Newton
+    /// in the eigenbasis of A⁻¹ (one real and one complex 21×21 system), with the Jacobian at y₀,
+    /// taken anew at the last stage value when the iteration contracts slowly if `refresh`
+    /// (otherwise that is a failure); y₀ + Z₃ is P at the step's end.
+    fn radau5_newton(
+        &self,
+        b: &[Vector6<f64>; 3],
+        h: f64,
+        p: &Matrix6<f64>,
+        mut z: [Vector21; 3],
+        refresh: bool,
+    ) -> Option<Matrix6<f64>> {
+        use nalgebra::Complex;
+        let (a_inv, t, t_inv) = (radau::a_inv(), radau::T, radau::T_INV);
+        let factor = |at: &Matrix6<f64>| {
+            let jac = self.backward_jacobian(&b[2], at);
+            let shift = Complex::new(radau::ALPHA / h, radau::BETA / h);
+            (
+                (Matrix21::identity() * (radau::GAMMA / h) - jac).lu(),
+                (SMatrix::<Complex<f64>, 21, 21>::identity() * shift - jac.map(|x| Complex::new(x, 0.0)))
+                    .lu(),
+            )
+        };
+        let y0 = Vector21::from(pack(p));
+        let (mut lu_real, mut lu_complex) = factor(p);
+        let mut last: Option<f64> = None;
+        for _ in 0..NEWTON_ITERATIONS {
+            let f: [Vector21; 3] = std::array::from_fn(|j| self.backward_rate(&b[j], &(y0 + z[j])));
+            let g: [Vector21; 3] = std::array::from_fn(|j| {
+                (z[0] * a_inv[j][0] + z[1] * a_inv[j][1] + z[2] * a_inv[j][2]) / h - f[j]
+            });
+            let gt: [Vector21; 3] =
+                std::array::from_fn(|i| g[0] * t_inv[i][0] + g[1] * t_inv[i][1] + g[2] * t_inv[i][2]);
+            let dw1 = lu_real.solve(&-gt[0])?;
+            let u = lu_complex.solve(&gt[1].zip_map(&gt[2], |re, im| -Complex::new(re, im)))?;
+            let dw = [dw1, u.map(|c| c.re), u.map(|c| c.im)];
+            let dz: [Vector21; 3] =
+                std::array::from_fn(|i| dw[0] * t[i][0] + dw[1] * t[i][1] + dw[2] * t[i][2]);
+            for j in 0..3 {
+                z[j] += dz[j];
+            }
+            let y = unpack(&(y0 + z[2]).data.0[0]);
+            let size = scaled_max(&dz, &y, p);
+            if !size.is_finite() {
+                return None;
+            }
+            // Contraction θ of the iteration; the remaining error is about θ/(1 − θ)·‖ΔZ‖.
+            let theta = last.map_or(0.5, |prev| if prev > 0.0 { size / prev } else { 0.0 });
+            if size == 0.0 || (theta < 1.0 && theta / (1.0 - theta) * size <= NEWTON_TOLERANCE) {
+                return Some(y);
+            }
+            if last.is_some() && theta > SLOW_CONTRACTION {
+                if !refresh {
+                    return None;
+                }
+                (lu_real, lu_complex) = factor(&y);
+                last = None;
+            } else {
+                last = Some(size);
+            }
+        }
+        None
+    }
+}
+
+/// Scale of entry (i, j) of P: √(d_i d_j) with d_i the larger |P_ii| of two matrices (entries of P
+/// with δa in metres and angles in radians differ by many decades), 1 where both vanish.
+fn entry_scales(y: &Matrix6<f64>, p: &Matrix6<f64>) -> Packed {
+    let d: [f64; 6] = std::array::from_fn(|i| y[(i, i)].abs().max(p[(i, i)].abs()));
+    let mut out = [1.0; 21];
+    let mut k = 0;
+    for i in 0..6 {
+        for j in i..6 {
+            let s = (d[i] * d[j]).sqrt();
+            if s > 0.0 {
+                out[k] = s;
+            }
+            k += 1;
+        }
+    }
+    out
+}
+
+/// max over the stages and entries of |ΔZ_ij| / √(d_i d_j) ([`entry_scales`] of y and p).
+fn scaled_max(dz: &[Vector21; 3], y: &Matrix6<f64>, p: &Matrix6<f64>) -> f64 {
+    let scales = entry_scales(y, p);
+    dz.iter().flat_map(|s| s.iter().zip(&scales).map(|(x, sc)| x.abs() / sc)).fold(0.0, max_nan)
+}
+
+/// max over the entries of |X_ij − Y_ij| / √(d_i d_j) ([`entry_scales`] of x and y).
+fn scaled_distance(x: &Matrix6<f64>, y: &Matrix6<f64>) -> f64 {
+    let (px, py) = (pack(x), pack(y));
+    let scales = entry_scales(x, y);
+    (0..21).map(|k| (px[k] - py[k]).abs() / scales[k]).fold(0.0, max_nan)
+}
+
+/// The larger of a and b, NaN if either is.
+fn max_nan(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) }
+}
+
 /// P(t) on [0, t_f] between impulses, sampled on a uniform grid per segment.
 struct Segment {
     t0: f64,
@@ -118,8 +460,24 @@ impl HybridRiccati {
     /// the impulse problem `imp(t_k)`, whose B_ds may vary with t_k) at
     /// each impulse time in (0, t_f) ∪ {0}, and stores every `store_every`-th node (the Hermite
     /// interpolation error, (λh)⁴/384, is far below RK4's, so the storage grid can be coarser).
-    /// `impulses` must be sorted.
+    /// `impulses` must be sorted. Same as [`HybridRiccati::solve_with`] with [`RiccatiMethod::Rk4`].
     pub fn solve(
+        cont: &ContinuousProblem,
+        imp: &dyn Fn(f64) -> ImpulseProblem,
+        s: &Matrix6<f64>,
+        impulses: &[f64],
+        t_f: f64,
+        h: f64,
+        store_every: usize,
+    ) -> HybridRiccati {
+        Self::solve_with(RiccatiMethod::Rk4, cont, imp, s, impulses, t_f, h, store_every)
+    }
+
+    /// [`HybridRiccati::solve`] with eq. 19a integrated by `method` (same steps, nodes, jumps of
+    /// eq. 19b and stored Ṗ from eq. 19a).
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_with(
+        method: RiccatiMethod,
         cont: &ContinuousProblem,
         imp: &dyn Fn(f64) -> ImpulseProblem,
         s: &Matrix6<f64>,
@@ -144,14 +502,19 @@ impl HybridRiccati {
             for k in (0..n).rev() {
                 for j in 0..m {
                     let t = ta + (k + 1) as f64 * hs + j as f64 * d;
-                    // B_ct at the three distinct stage times, each evaluated once.
-                    let (b0, bm, b1) = ((cont.b)(t), (cont.b)(t + 0.5 * d), (cont.b)(t + d));
-                    let k1 = cont.p_dot_with(&b0, &p);
-                    let k2 = cont.p_dot_with(&bm, &(p + k1 * (0.5 * d)));
-                    let k3 = cont.p_dot_with(&bm, &(p + k2 * (0.5 * d)));
-                    let k4 = cont.p_dot_with(&b1, &(p + k3 * d));
-                    p += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (d / 6.0);
-                    p = (p + p.transpose()) * 0.5;
+                    match method {
+                        RiccatiMethod::Rk4 => {
+                            // B_ct at the three distinct stage times, each evaluated once.
+                            let (b0, bm, b1) = ((cont.b)(t), (cont.b)(t + 0.5 * d), (cont.b)(t + d));
+                            let k1 = cont.p_dot_with(&b0, &p);
+                            let k2 = cont.p_dot_with(&bm, &(p + k1 * (0.5 * d)));
+                            let k3 = cont.p_dot_with(&bm, &(p + k2 * (0.5 * d)));
+                            let k4 = cont.p_dot_with(&b1, &(p + k3 * d));
+                            p += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (d / 6.0);
+                            p = (p + p.transpose()) * 0.5;
+                        }
+                        RiccatiMethod::Radau5 => p = cont.radau5_step(t, -d, &p),
+                    }
                 }
                 nodes[k] = pack(&p);
                 rates[k] = pack(&cont.p_dot(ta + k as f64 * hs, &p));
@@ -222,13 +585,225 @@ impl HybridRiccati {
     /// `t_f` cut into `segments` by impulses, known before it runs (each segment takes at least
     /// one stored interval of `store_every` steps).
     pub fn cost(t_f: f64, h: f64, store_every: usize, segments: usize) -> (f64, f64) {
+        Self::cost_with(RiccatiMethod::Rk4, t_f, h, store_every, segments)
+    }
+
+    /// [`HybridRiccati::cost`] for [`HybridRiccati::solve_with`]: the work in RK4 steps (a Radau
+    /// step counts [`RADAU5_STEP_COST`], each segment [`RADAU5_SEGMENT_COST`] more; an estimate,
+    /// not a bound, for Radau) and the stored nodes (the same for both methods).
+    pub fn cost_with(
+        method: RiccatiMethod,
+        t_f: f64,
+        h: f64,
+        store_every: usize,
+        segments: usize,
+    ) -> (f64, f64) {
         let m = store_every.max(1) as f64;
         let intervals = t_f / (h * m) + segments as f64;
-        (intervals * m, intervals + 2.0 * segments as f64)
+        let nodes = intervals + 2.0 * segments as f64;
+        match method {
+            RiccatiMethod::Rk4 => (intervals * m, nodes),
+            RiccatiMethod::Radau5 => {
+                (intervals * m * RADAU5_STEP_COST + segments as f64 * RADAU5_SEGMENT_COST, nodes)
+            }
+        }
     }
 
     /// Number of stored nodes.
     pub fn nodes(&self) -> usize {
         self.segments.iter().map(|s| s.p.len()).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::astro::constants::MU_EARTH;
+    use crate::astro::kepler::InitialElements;
+    use crate::astro::magnetic_field::DipoleParams;
+    use crate::control::care;
+    use crate::control::linear_model::{CartesianModel, KeplerOrbit, b_ds};
+    use nalgebra::DMatrix;
+
+    /// Paper 2, Sec. 4.2: elliptic orbit, S = blockdiag(1e6·1, 1e6·1), Q = blockdiag(1e2·1, 1e5·1),
+    /// R_ct = 1e10, R_ds = 1e10·1 (the design of tests/control.rs); and its period.
+    fn paper2() -> (CartesianModel, f64) {
+        let orbit = KeplerOrbit {
+            mu: MU_EARTH,
+            el: InitialElements {
+                a: 7.092e6,
+                e: 0.1,
+                i: 0.0,
+                raan: std::f64::consts::FRAC_PI_4,
+                argp: std::f64::consts::FRAC_PI_4,
+                m0: 0.0,
+            },
+        };
+        (CartesianModel::new(orbit, DipoleParams::default()), orbit.period())
+    }
+
+    fn block(pos: f64, vel: f64) -> Matrix6<f64> {
+        Matrix6::from_diagonal(&Vector6::new(pos, pos, pos, vel, vel, vel))
+    }
+
+    fn paper2_impulse(_: f64) -> ImpulseProblem {
+        ImpulseProblem { b: b_ds(), q: block(1e2, 1e5), r: Matrix3::identity() * 1e10 }
+    }
+
+    /// The paper 2 problem over one orbit with `per_orbit` impulses from t = 0, every node stored.
+    fn solve_paper2(method: RiccatiMethod, per_orbit: usize, h: f64) -> (HybridRiccati, Vec<f64>) {
+        let (model, period) = paper2();
+        let b = |t: f64| model.b_ct(t);
+        let cont = ContinuousProblem { a: model.a_ct(), b: &b, q: block(1e2, 1e5), r: 1e10 };
+        let impulses = crate::control::hybrid_lqr::impulse_times(per_orbit, 0.0, period, period);
+        let s = block(1e6, 1e6);
+        (HybridRiccati::solve_with(method, &cont, &paper2_impulse, &s, &impulses, period, h, 1), impulses)
+    }
+
+    /// A step giving exactly `n` steps over the orbit (the solver takes ⌈T/h⌉), so grids nest.
+    fn step_for(n: usize) -> f64 {
+        paper2().1 / n as f64 * (1.0 + 1e-12)
+    }
+
+    /// The node times of an `n`-step grid over the orbit.
+    fn nodes(n: usize) -> impl Iterator<Item = f64> {
+        let period = paper2().1;
+        (0..=n).map(move |k| k as f64 * period / n as f64)
+    }
+
+    fn rel(x: &Matrix6<f64>, y: &Matrix6<f64>) -> f64 {
+        (x - y).norm() / y.norm()
+    }
+
+    /// Largest relative difference of P(t⁺) over `times`.
+    fn worst(p1: &HybridRiccati, p2: &HybridRiccati, times: impl Iterator<Item = f64>) -> f64 {
+        times.map(|t| rel(&p1.p(t, Side::After), &p2.p(t, Side::After))).fold(0.0, f64::max)
+    }
+
+    /// The constants are those of 3-stage Radau IIA: stage order 3 (collocation conditions
+    /// Σ_j a_ij c_j^{k−1} = c_i^k / k, k = 1..3), c₃ = 1 (stiffly accurate), and
+    /// T⁻¹ A⁻¹ T = [[γ, 0, 0], [0, α, −β], [0, β, α]].
+    #[test]
+    fn radau_constants() {
+        let (a, c) = (radau::a(), radau::C);
+        for i in 0..3 {
+            for k in 1..=3 {
+                let lhs: f64 = (0..3).map(|j| a[i][j] * c[j].powi(k - 1)).sum();
+                assert!((lhs - c[i].powi(k) / k as f64).abs() < 1e-15, "collocation i = {i}, k = {k}");
+            }
+        }
+        assert_eq!(c[2], 1.0);
+        let m = |x: [[f64; 3]; 3]| Matrix3::from_fn(|i, j| x[i][j]);
+        let (t, t_inv, a_inv) = (m(radau::T), m(radau::T_INV), m(radau::a_inv()));
+        #[rustfmt::skip]
+        let lambda = Matrix3::new(
+            radau::GAMMA, 0.0, 0.0,
+            0.0, radau::ALPHA, -radau::BETA,
+            0.0, radau::BETA, radau::ALPHA,
+        );
+        assert!((t * t_inv - Matrix3::identity()).norm() < 1e-15);
+        assert!((t_inv * a_inv * t - lambda).norm() < 1e-14, "{}", t_inv * a_inv * t - lambda);
+    }
+
+    /// Non-stiff (paper 2 Sec. 4.2, one orbit, no impulse): Radau IIA at ≈ 10 s steps agrees with
+    /// RK4 at ≈ 1 s steps at the common nodes. The tolerance comes from the orders: a method of
+    /// order p differs from itself at h/2 by (1 − 2⁻ᵖ) of its error at h, so its error is at most
+    /// that difference × 2ᵖ/(2ᵖ − 1) (asymptotically), and the two methods agree within the sum
+    /// (with a factor 1.5 for the asymptotic estimate).
+    #[test]
+    fn radau_agrees_with_rk4_on_the_paper2_design() {
+        let n = 600;
+        let solve = |m, k| solve_paper2(m, 0, step_for(k)).0;
+        let (rk4, rk4_half) = (solve(RiccatiMethod::Rk4, 10 * n), solve(RiccatiMethod::Rk4, 20 * n));
+        let (radau, radau_half) = (solve(RiccatiMethod::Radau5, n), solve(RiccatiMethod::Radau5, 2 * n));
+        let e_rk4 = worst(&rk4, &rk4_half, nodes(n)) * 16.0 / 15.0;
+        let e_radau = worst(&radau, &radau_half, nodes(n)) * 32.0 / 31.0;
+        let diff = worst(&radau, &rk4, nodes(n));
+        println!("error bounds RK4 (1 s) {e_rk4:.3e}, Radau (10 s) {e_radau:.3e}; they differ by {diff:.3e}");
+        assert!(diff <= 1.5 * (e_rk4 + e_radau), "{diff:e} vs {:e}", e_rk4 + e_radau);
+        assert!(diff < 1e-6, "{diff:e}");
+    }
+
+    /// Radau IIA is of order 5 on the time-varying paper 2 problem: halving a ≈ 40 s step divides
+    /// the error at the nodes (against RK4 at ≈ 0.25 s) by about 2⁵ = 32.
+    #[test]
+    fn radau_is_fifth_order() {
+        let reference = solve_paper2(RiccatiMethod::Rk4, 0, step_for(24_000)).0;
+        let errors: Vec<f64> = [150, 300, 600]
+            .iter()
+            .map(|&n| worst(&solve_paper2(RiccatiMethod::Radau5, 0, step_for(n)).0, &reference, nodes(n)))
+            .collect();
+        println!("errors at 40, 20, 10 s: {errors:?}");
+        for w in errors.windows(2) {
+            let ratio = w[0] / w[1];
+            assert!(
+                (24.0..=42.0).contains(&ratio),
+                "halving the step divided the error by {ratio}, not ≈ 32"
+            );
+        }
+    }
+
+    /// A time-invariant stiff problem (A stable, one input into six states, Q = 1e4·1, R = 1e-2):
+    /// with 0.5 s steps, over a thousand times the fastest closed-loop time constant, Radau IIA
+    /// runs P(t) backward from S = 0 to the stabilizing CARE solution (care.rs), and RK4 at the
+    /// same step diverges.
+    #[test]
+    fn stiff_problem_converges_to_the_care_solution() {
+        let a = Matrix6::from_fn(|i, j| match j as i64 - i as i64 {
+            0 => -0.2 * (i + 1) as f64,
+            1 => 0.05,
+            _ => 0.0,
+        });
+        let b_vec = Vector6::repeat(1.0);
+        let b = |_: f64| b_vec;
+        let (q, r) = (Matrix6::identity() * 1e4, 1e-2);
+        let cont = ContinuousProblem { a, b: &b, q, r };
+        let to_d = |m: &Matrix6<f64>| DMatrix::from_column_slice(6, 6, m.as_slice());
+        let p_care = care::solve_care(&to_d(&a), &to_d(&(b_vec * b_vec.transpose() / r)), &to_d(&q)).unwrap();
+        let p_care = Matrix6::from_column_slice(p_care.as_slice());
+        let closed = a - b_vec * (b_vec.transpose() * p_care) / r;
+        let peak = closed.complex_eigenvalues().iter().map(|l| l.norm()).fold(0.0, f64::max);
+        let (h, t_f) = (0.5, 200.0);
+        assert!(peak * h > 1000.0, "peak rate {peak:e}: the problem is not stiff at h = {h}");
+        let none = |_: f64| -> ImpulseProblem { unreachable!("no impulses") };
+        let solve = |m| HybridRiccati::solve_with(m, &cont, &none, &Matrix6::zeros(), &[], t_f, h, 1);
+        let err = rel(&solve(RiccatiMethod::Radau5).p(0.0, Side::After), &p_care);
+        println!("peak closed-loop rate {peak:.3e} 1/s; Radau P(0) vs CARE {err:.3e}");
+        assert!(err < 1e-10, "Radau P(0) vs CARE: {err:e}");
+        let rk4 = solve(RiccatiMethod::Rk4);
+        assert!(!rk4.is_finite() || rel(&rk4.p(0.0, Side::After), &p_care) > 1.0, "RK4 did not diverge");
+    }
+
+    /// The jumps of eq. 19b are applied as with RK4 (paper 2 Sec. 4.2, 4 impulses per orbit from
+    /// t = 0): at every impulse time P(t_k⁻) is the eq. 19b jump of P(t_k⁺) to rounding, and both
+    /// sides agree with RK4 at a ten times finer step within the two methods' errors, bounded by
+    /// step halving as in `radau_agrees_with_rk4_on_the_paper2_design`.
+    #[test]
+    fn jumps_are_those_of_eq_19b() {
+        let solve = |m, h| solve_paper2(m, 4, h).0;
+        let (radau, radau_half) = (solve(RiccatiMethod::Radau5, 10.0), solve(RiccatiMethod::Radau5, 5.0));
+        let (rk4, rk4_half) = (solve(RiccatiMethod::Rk4, 1.0), solve(RiccatiMethod::Rk4, 0.5));
+        let impulses = solve_paper2(RiccatiMethod::Rk4, 4, 1e3).1;
+        assert_eq!(impulses.len(), 4);
+        assert_eq!(impulses[0], 0.0);
+        let sides = |r: &HybridRiccati, t: f64| [r.p(t, Side::Before), r.p(t, Side::After)];
+        let (mut diff, mut e_radau, mut e_rk4) = (0.0f64, 0.0f64, 0.0f64);
+        for &t in &impulses {
+            let [before, after] = sides(&radau, t);
+            assert!(
+                rel(&before, &paper2_impulse(t).jump(&after)) <= 1e-14,
+                "t = {t}: P(t⁻) is not eq. 19b of P(t⁺)"
+            );
+            for k in 0..2 {
+                diff = diff.max(rel(&sides(&radau, t)[k], &sides(&rk4, t)[k]));
+                e_radau = e_radau.max(rel(&sides(&radau, t)[k], &sides(&radau_half, t)[k]) * 32.0 / 31.0);
+                e_rk4 = e_rk4.max(rel(&sides(&rk4, t)[k], &sides(&rk4_half, t)[k]) * 16.0 / 15.0);
+            }
+        }
+        println!(
+            "at the impulses Radau (10 s) vs RK4 (1 s): {diff:.3e}; error bounds {e_radau:.3e}, {e_rk4:.3e}"
+        );
+        assert!(diff <= 1.5 * (e_radau + e_rk4), "{diff:e}");
+        assert!(diff < 1e-6, "{diff:e}");
     }
 }

@@ -348,8 +348,11 @@ impl ControllerParams {
             let t_f = self.horizon_orbits * model.period();
             let impulses =
                 impulse_times(self.impulses_per_orbit as usize, self.first_impulse, model.period(), t_f);
-            let grid =
-                RiccatiGrid { step: self.riccati_step, store_every: self.riccati_store_every as usize };
+            let grid = RiccatiGrid {
+                step: self.riccati_step,
+                store_every: self.riccati_store_every as usize,
+                method: Default::default(),
+            };
             let [q, r] = self.me_weights;
             let h = MeanElementHybrid::design(model, scaling, q, r, self.me_r_k, impulses, t_f, grid);
             return Ok(MeanLaw { tracker, kind: MeanKind::Hybrid(h) });
@@ -401,7 +404,11 @@ impl ControllerParams {
             weights,
             impulses,
             t_f,
-            RiccatiGrid { step: self.riccati_step, store_every: self.riccati_store_every as usize },
+            RiccatiGrid {
+                step: self.riccati_step,
+                store_every: self.riccati_store_every as usize,
+                method: Default::default(),
+            },
         )
     }
 
