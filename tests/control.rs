@@ -35,7 +35,14 @@ fn design(per_orbit: usize, orbits: f64, h: f64, store_every: usize) -> HybridLq
     let impulses = impulse_times(per_orbit, 0.0, orbit.period(), t_f);
     let reference = Reference::Elliptic { r_pco: 2000.0, reading: Eq16Reading::Nominal };
     let window = Window { start: 0.0, end: t_f, impulses };
-    HybridLqr::design(model, orbit, reference, weights, window, RiccatiGrid { step: h, store_every })
+    HybridLqr::design(
+        model,
+        orbit,
+        reference,
+        weights,
+        window,
+        RiccatiGrid { step: h, store_every, method: Default::default() },
+    )
 }
 
 /// Closes the loop on ė = A e + B_ct u (eq. 10a) with the jumps of eq. 10b, RK4 at step `dt`,
@@ -104,4 +111,56 @@ fn riccati_pass_converges_with_step() {
         worst = worst.max((pc - pf).norm() / pf.norm());
     }
     assert!(worst < 1e-6, "P(t) with 2 s vs 1 s RK4 steps differs by {worst:e} relative");
+}
+
+/// Paper 1 Fig. 7, polar, R_k = 1e8 (scenarios/paper1_fig7_polar_impulsive_rk1e8.toml), designed
+/// with δa in metres (me_scaling = 1): the closed loop is so stiff (peak rate ≈ 2325 1/s) that RK4
+/// diverges at 1 s steps; Radau IIA (riccati_method = 1) gives finite designs at 1 s and 10 s whose
+/// cost-to-go P(0⁻) is positive semidefinite, as any cost-to-go is.
+#[test]
+fn paper1_fig7_si_design_is_finite_with_radau() {
+    use lorentz_formation::control::design::Formulation;
+    use lorentz_formation::control::riccati::RiccatiMethod;
+    use lorentz_formation::models::controller::ControllerParams;
+    use lorentz_formation::scenario::Scenario;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/paper1_fig7_polar_impulsive_rk1e8.toml");
+    let c = Scenario::load(&path).unwrap().controller.unwrap();
+    let v = |name: &str| c[name].as_f64();
+    let p = ControllerParams {
+        formulation: 1,
+        chief: InitialElements {
+            a: v("chief_a"),
+            e: v("chief_e"),
+            i: v("chief_i"),
+            raan: v("chief_raan"),
+            argp: v("chief_argp"),
+            m0: v("chief_M0"),
+        },
+        dz_r: Vector6::from_iterator(["dz_a", "dz_i", "dz_raan", "dz_q1", "dz_q2", "dz_lambda"].map(v)),
+        impulses_per_orbit: v("impulses_per_orbit") as i64,
+        horizon_orbits: v("horizon_orbits"),
+        me_weights: [v("me_Q"), v("me_R")],
+        me_r_k: v("me_R_k"),
+        me_scaling: 1,
+        ..ControllerParams::default()
+    };
+    let design = |method: i64, step: f64| {
+        let config = ControllerParams { riccati_method: method, riccati_step: step, ..p }.config().unwrap();
+        assert!(matches!(config.formulation, Formulation::MeanElement(_)));
+        assert_eq!(config.grid.method, [RiccatiMethod::Rk4, RiccatiMethod::Radau5][method as usize]);
+        let start = std::time::Instant::now();
+        let law = config.design(None);
+        println!(
+            "method {method} at {step} s: {:.3} s, finite {}",
+            start.elapsed().as_secs_f64(),
+            law.is_ok()
+        );
+        law
+    };
+    let e = design(0, 1.0).err().expect("RK4 at 1 s no longer diverges: the test is moot");
+    assert_eq!(e, lorentz_formation::control::design::DesignError::NotFinite);
+    for step in [1.0, 10.0] {
+        design(1, step).unwrap_or_else(|e| panic!("Radau at {step} s: {e}"));
+    }
 }

@@ -30,6 +30,10 @@ const BASES: &[(&str, &[(&str, f64)])] = &[
     ("Cartesian, circular", &[SHORT[0], SHORT[1], SHORT[2], ("reference", 0.0)]),
     ("Cartesian, Gramian weights", &[SHORT[0], SHORT[1], SHORT[2], ("gramian_weights", 1.0)]),
     ("mean elements, hybrid", &[SHORT[0], SHORT[1], SHORT[2], ("formulation", 1.0)]),
+    (
+        "mean elements, hybrid, Radau",
+        &[SHORT[0], SHORT[1], SHORT[2], ("formulation", 1.0), ("riccati_method", 1.0)],
+    ),
     ("mean elements, asymptotic", &[("formulation", 1.0), ("impulses_per_orbit", 0.0)]),
 ];
 /// A 0.25-orbit horizon (the runs go past it) on a coarse Riccati grid.
@@ -117,8 +121,15 @@ fn every_parameter_changes_the_command_where_it_applies() {
             let sig1 = match signature(&params) {
                 Ok(s) => s,
                 Err(e) if e.contains("does not apply") => continue,
-                // SI scaling makes the hybrid design stiff: RK4 at 5 s diverges (refused, named).
-                Err(e) if var.name == "me_scaling" && e.contains("not finite") => continue,
+                // SI scaling makes the hybrid design stiff: RK4 at 5 s diverges, refused with the
+                // remedy named (the Radau base takes it).
+                Err(e)
+                    if var.name == "me_scaling"
+                        && e.contains("not finite")
+                        && e.contains("riccati_method") =>
+                {
+                    continue;
+                }
                 Err(e) => panic!("{} = {v1} in {what}: refused although it applies: {e}", var.name),
             };
             applies += 1;

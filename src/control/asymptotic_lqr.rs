@@ -206,7 +206,8 @@ impl MeanElementHybrid {
             r,
         };
         let imp = |tau: f64| Self::impulse_problem_of(&model, &d, r_k, start + tau);
-        let riccati = super::riccati::HybridRiccati::solve(
+        let riccati = super::riccati::HybridRiccati::solve_with(
+            grid.method,
             &cont,
             &imp,
             &Matrix6::zeros(),

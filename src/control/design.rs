@@ -181,7 +181,13 @@ impl ControllerConfig {
         if self.has_horizon() {
             let impulses = self.impulses_per_orbit as f64 * self.horizon_orbits;
             let segments = (impulses + 1.0).min(usize::MAX as f64) as usize;
-            let (steps, nodes) = HybridRiccati::cost(t_f, self.grid.step, self.grid.store_every, segments);
+            let (steps, nodes) = HybridRiccati::cost_with(
+                self.grid.method,
+                t_f,
+                self.grid.step,
+                self.grid.store_every,
+                segments,
+            );
             if steps.is_nan() || steps > MAX_DESIGN_STEPS {
                 return Err(DesignError::RiccatiSteps(steps));
             }
@@ -205,19 +211,18 @@ impl ControllerConfig {
         Ok(())
     }
 
-    /// Designs the law over `window` (None for the asymptotic LQR, which has no horizon).
+    /// Designs the law over `window` (ignored by the asymptotic LQR, which has no horizon).
     pub fn design(&self, window: Option<Window>) -> Result<Box<dyn ControlLaw>, DesignError> {
+        // Without a window given, the first: [0, t_f].
+        let window = window.unwrap_or_else(|| self.window(0, &self.schedule(HorizonMode::Fixed)));
         let law: Box<dyn ControlLaw> = match &self.formulation {
             Formulation::Cartesian(c) => {
-                let window = window.unwrap_or_else(|| self.window(0, &self.schedule(HorizonMode::Fixed)));
                 Box::new(c.design(self.nominal_orbit(), &self.gravity, self.field, window, self.grid))
             }
             Formulation::MeanElement(d) => {
                 let model = d.model(&self.chief, self.gravity, self.field);
-                Box::new(
-                    d.design(model, window.filter(|_| self.has_horizon()), self.grid)
-                        .map_err(DesignError::Asymptotic)?,
-                )
+                let window = self.has_horizon().then_some(window);
+                Box::new(d.design(model, window, self.grid).map_err(DesignError::Asymptotic)?)
             }
         };
         if law.is_finite() { Ok(law) } else { Err(DesignError::NotFinite) }

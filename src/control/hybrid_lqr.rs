@@ -6,7 +6,7 @@ use super::law::{Command, ControlLaw, Measurement, quad};
 use super::linear_model::{CartesianModel, KeplerOrbit, b_ds};
 use super::mean_element_model::MeanElementModel;
 use super::reference;
-use super::riccati::{ContinuousProblem, HybridRiccati, ImpulseProblem, Side};
+use super::riccati::{ContinuousProblem, HybridRiccati, ImpulseProblem, RiccatiMethod, Side};
 use super::schedule::SAME_TIME;
 use crate::analysis::gramian;
 use crate::astro::constants::GravityParams;
@@ -54,10 +54,12 @@ pub struct Weights {
 /// Integration and storage grid of the Riccati pass.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RiccatiGrid {
-    /// RK4 step [s].
+    /// Integration step [s].
     pub step: f64,
     /// P is stored every this many steps.
     pub store_every: usize,
+    /// Integrator of eq. 19a (RK4; Radau IIA for stiff weights).
+    pub method: RiccatiMethod,
 }
 
 /// The interval one Riccati pass covers: [start, end], with the impulse times in [start, end).
@@ -199,7 +201,8 @@ impl HybridLqr {
         let start = window.start;
         let b = |tau: f64| model.b_ct(start + tau);
         let cont = ContinuousProblem { a: model.a_ct(), b: &b, q: weights.q_ct, r: weights.r_ct };
-        let riccati = HybridRiccati::solve(
+        let riccati = HybridRiccati::solve_with(
+            grid.method,
             &cont,
             &|_| weights.impulse_problem(),
             &weights.s,

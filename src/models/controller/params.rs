@@ -13,6 +13,7 @@ use crate::control::hybrid_lqr::{
     CartesianDesign, Eq16Reading, GramianWeights, Reference, RiccatiGrid, Weights,
 };
 use crate::control::mean_element_law::MeanElementDesign;
+use crate::control::riccati::RiccatiMethod;
 use crate::control::schedule::SAME_TIME;
 use nalgebra::{Matrix3, Vector6};
 
@@ -63,8 +64,10 @@ pub struct ControllerParams {
     pub gramian_orbits: f64,
     /// RK4 step of the backward Riccati pass [s].
     pub riccati_step: f64,
-    /// Store P every this many RK4 steps.
+    /// Store P every this many Riccati steps.
     pub riccati_store_every: i64,
+    /// Integrator of eq. 19a: 0 RK4, 1 Radau IIA.
+    pub riccati_method: i64,
     /// Reference differential mean elements δz̄_r (formulation 1).
     pub dz_r: Vector6<f64>,
     /// Q and R of the mean-element laws (formulation 1).
@@ -102,6 +105,7 @@ impl Default for ControllerParams {
             gramian_orbits: 0.0,
             riccati_step: 1.0,
             riccati_store_every: 10,
+            riccati_method: 0,
             dz_r: Vector6::zeros(),
             me_weights: [5e7, 1e3],
             me_scaling: 0,
@@ -157,7 +161,15 @@ impl ControllerParams {
             impulses_per_orbit,
             first_impulse: non_negative("first_impulse", self.first_impulse)?,
             horizon_orbits: positive("horizon_orbits", self.horizon_orbits)?,
-            grid: RiccatiGrid { step: positive("riccati_step", self.riccati_step)?, store_every },
+            grid: RiccatiGrid {
+                step: positive("riccati_step", self.riccati_step)?,
+                store_every,
+                method: choice(
+                    "riccati_method",
+                    self.riccati_method,
+                    &[(RiccatiMethod::Rk4, "RK4"), (RiccatiMethod::Radau5, "Radau IIA, for stiff weights")],
+                )?,
+            },
             formulation,
         };
         config.validate().map_err(|e| self.explain(&config, e))?;
@@ -268,8 +280,8 @@ impl ControllerParams {
                 i.to_degrees()
             ),
             DesignError::RiccatiSteps(steps) => format!(
-                "the Riccati pass needs about {steps:.3e} RK4 steps ({horizon}, riccati_step = {} s, riccati_store_every = {}, {impulses:.3e} impulses), over the limit of {MAX_DESIGN_STEPS:.0e} (a few seconds): lower horizon_orbits or riccati_store_every, or raise riccati_step",
-                self.riccati_step, self.riccati_store_every
+                "the Riccati pass needs about {steps:.3e} RK4-step equivalents ({horizon}, riccati_method = {}, riccati_step = {} s, riccati_store_every = {}, {impulses:.3e} impulses), over the limit of {MAX_DESIGN_STEPS:.0e} (a few seconds): lower horizon_orbits or riccati_store_every, or raise riccati_step",
+                self.riccati_method, self.riccati_step, self.riccati_store_every
             ),
             DesignError::RiccatiBytes(bytes) => format!(
                 "the Riccati solution would store about {:.2} GB ({horizon}, riccati_store_every = {}), over the limit of {:.1} GB: raise riccati_store_every or lower horizon_orbits",
@@ -304,7 +316,7 @@ impl ControllerParams {
                     )
                 };
                 format!(
-                    "the design is not finite: the backward Riccati pass (eq. 19a) diverged with {weights} at riccati_step = {} s; these weights are too stiff for the step: lower riccati_step or soften the weights",
+                    "the design is not finite: the backward Riccati pass (eq. 19a) diverged with {weights} at riccati_step = {} s; these weights are too stiff for the step: set riccati_method = 1 (Radau IIA), lower riccati_step or soften the weights",
                     self.riccati_step
                 )
             }
@@ -322,9 +334,15 @@ impl ControllerParams {
             ["reference", "eq16_reading", "R_pco", "alpha0", "S_pos", "S_vel", "R_ct", "R_ds"]
                 .contains(&name)
                 || ["Q_ct_", "Q_ds_", "gramian_"].iter().any(|p| name.starts_with(p));
-        let riccati =
-            ["horizon_orbits", "horizon_mode", "riccati_step", "riccati_store_every", "first_impulse"]
-                .contains(&name);
+        let riccati = [
+            "horizon_orbits",
+            "horizon_mode",
+            "riccati_step",
+            "riccati_store_every",
+            "riccati_method",
+            "first_impulse",
+        ]
+        .contains(&name);
         if self.formulation != 1 {
             return if me {
                 Some("formulation = 0 (the Cartesian law has no mean elements)")
