@@ -20,6 +20,7 @@
 #![allow(dead_code)]
 
 pub mod instance;
+pub mod oem;
 pub mod plot;
 
 pub use instance::{Fmi2Instance, Fmi3Instance, Instance, StepOutcome};
@@ -151,6 +152,9 @@ pub struct RunResult {
     pub samples: Vec<Sample>,
     /// Relative state (ρ_H, ρ̇_H) at each sample.
     pub hill: Vec<[f64; 6]>,
+    /// Chief and deputy ECI states at each sample: r_c, v_c, r_d, v_d [m, m/s] (the plant's
+    /// outputs read in the same exchange as `hill`).
+    pub eci: Vec<[f64; 12]>,
     /// The impulses commanded (and applied: one commanded at the horizon is never applied).
     pub impulses: Vec<Vector3<f64>>,
     /// Times at which the plant applied an impulse: one entry per increment of its
@@ -218,6 +222,7 @@ struct Master<I: Instance> {
     out: Vec<f64>,
     samples: Vec<Sample>,
     hill: Vec<[f64; 6]>,
+    eci: Vec<[f64; 12]>,
     impulses: Vec<Vector3<f64>>,
     impulse_times: Vec<f64>,
     last_count: i64,
@@ -227,8 +232,9 @@ struct Master<I: Instance> {
 }
 
 impl<I: Instance> Master<I> {
-    /// The exchange at t; returns the sample of this point and the relative state.
-    fn exchange(&mut self, t: f64) -> Result<(Sample, [f64; 6]), String> {
+    /// The exchange at t; returns the sample of this point and the plant's outputs (ρ_H, ρ̇_H,
+    /// r_c, v_c, r_d, v_d).
+    fn exchange(&mut self, t: f64) -> Result<(Sample, [f64; 18]), String> {
         self.plant.get(&self.plant_out, &mut self.meas)?;
         let mut sample = Sample { t, ..Default::default() };
         self.next_event = f64::INFINITY;
@@ -256,12 +262,13 @@ impl<I: Instance> Master<I> {
         let mut f = [0.0; 3];
         self.plant.get(&self.f_l, &mut f)?;
         sample.f_ct = Vector3::from(f).norm();
-        Ok((sample, self.meas[..6].try_into().expect("six values")))
+        Ok((sample, self.meas))
     }
 
-    fn record(&mut self, (sample, hill): (Sample, [f64; 6])) {
+    fn record(&mut self, (sample, meas): (Sample, [f64; 18])) {
         self.samples.push(sample);
-        self.hill.push(hill);
+        self.hill.push(meas[..6].try_into().expect("six values"));
+        self.eci.push(meas[6..].try_into().expect("twelve values"));
     }
 
     /// Reads the plant's impulse counter; every increment since the last read is an impulse
@@ -406,6 +413,7 @@ fn run_generic<I: Instance>(
         meas,
         samples: Vec::with_capacity(capacity),
         hill: Vec::with_capacity(capacity),
+        eci: Vec::with_capacity(capacity),
         impulses: Vec::new(),
         impulse_times: Vec::new(),
         last_count: 0,
@@ -501,6 +509,7 @@ fn run_generic<I: Instance>(
     Ok(RunResult {
         samples: m.samples,
         hill: m.hill,
+        eci: m.eci,
         impulses: m.impulses,
         impulse_times: m.impulse_times,
         metrics,
