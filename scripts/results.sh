@@ -4,5 +4,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 cargo run --release -q -p fmu_build
-cargo build --release -q --example formation
+cargo build --release -q --example formation --example stage_law
 .venv/bin/python scripts/results.py

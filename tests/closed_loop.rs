@@ -88,18 +88,28 @@ fn table1_ordering_of_the_three_controllers() {
 }
 
 /// Sec. 4.3: from a [0.2 0.2 0.2] km offset the hybrid controller is back at its steady tracking
-/// level (under 50 m, from 346 m) after one orbit; the Lorentz-only one stays beyond 100 m for most
-/// of the horizon.
+/// level after one orbit (from 346 m to within 5 % of the max |e| the same controller has, over
+/// the same window, when started on the reference: Sec. 4.2's run); the Lorentz-only one stays
+/// beyond 100 m for most of the horizon.
 #[test]
 fn sec43_hybrid_removes_the_offset_lorentz_only_does_not() {
+    let max_after_one_orbit = |r: &cosim::RunResult| {
+        r.samples.iter().filter(|s| s.t >= r.period).map(position_error).fold(0.0, f64::max)
+    };
     let hyb = scenario("paper2_sec43_offset_hybrid4_elliptic");
     let r = run(&hyb, hyb.comm_step);
     let initial = position_error(&r.samples[0]);
     assert!((initial - 346.41).abs() < 0.01, "initial offset {initial} m");
-    let after_one_orbit =
-        r.samples.iter().filter(|s| s.t >= r.period).map(position_error).fold(0.0, f64::max);
-    eprintln!("hybrid: max |e| after one orbit {after_one_orbit:.2} m");
-    assert!(after_one_orbit < 50.0, "hybrid: max |e| after one orbit {after_one_orbit} m");
+    let after_one_orbit = max_after_one_orbit(&r);
+    let on_reference = scenario("paper2_sec42_hybrid4_elliptic");
+    let steady = max_after_one_orbit(&run(&on_reference, on_reference.comm_step));
+    eprintln!(
+        "hybrid: max |e| after one orbit {after_one_orbit:.2} m (started on the reference: {steady:.2} m)"
+    );
+    assert!(
+        after_one_orbit < 1.05 * steady,
+        "hybrid: max |e| after one orbit {after_one_orbit} m, started on the reference {steady} m"
+    );
 
     let lor = scenario("paper2_sec43_offset_lorentz_elliptic");
     let r = run(&lor, lor.comm_step);
