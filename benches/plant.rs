@@ -1,6 +1,8 @@
 //! Plant speed figures (a benchmark, not a test): 10 orbits of paper 2 Sec. 4.2 with J2 and the
 //! Lorentz force, RK4 at 0.1 s, and DOP853 at the tolerance that gives 1 mm accuracy in the
-//! relative position against the RK4 reference. `cargo bench --bench plant`.
+//! relative position against the RK4 reference; and one orbit of RK4 at 0.1 s with the IGRF-14
+//! field (degree 13, field_model = 1, epoch 2026-01-01T00:00:00 UTC) against the same orbit with
+//! the tilted dipole, the ratio measured in the same run. `cargo bench --bench plant`.
 
 use lorentz_formation::astro::kepler;
 use lorentz_formation::models::plant::PlantParams;
@@ -14,7 +16,7 @@ fn main() {
     let stop = (10.0 * t_orbit / 600.0).round() * 600.0;
     let u = PlantInputs { q_m: 1e-4, ..Default::default() };
     let run = |p: &PlantParams, h: f64| {
-        let mut plant = p.build(0.0);
+        let mut plant = p.build(0.0).unwrap();
         let n = (stop / h).round() as usize;
         let t0 = Instant::now();
         for _ in 0..n {
@@ -39,4 +41,29 @@ fn main() {
             (rho - rho_ref).norm()
         );
     }
+
+    // IGRF-14 degree 13 against the dipole: one orbit, RK4 at 0.1 s, comm step 0.1 s.
+    let one = |p: &PlantParams| {
+        let n = (t_orbit / 0.1).round() as usize;
+        (0..3)
+            .map(|_| {
+                let mut plant = p.build(0.0).unwrap();
+                let t0 = Instant::now();
+                for _ in 0..n {
+                    plant.step(&u, 0.1).unwrap();
+                }
+                t0.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let dipole = PlantParams::default();
+    let igrf = PlantParams { field_model: 1, igrf_degree: 13, start_epoch_jd: 2_461_041.5, ..dipole };
+    let igrf1 = PlantParams { igrf_degree: 1, ..igrf };
+    let (t_dip, t_igrf, t_igrf1) = (one(&dipole), one(&igrf), one(&igrf1));
+    println!(
+        "RK4 0.1 s, one orbit ({:.0} steps): dipole {t_dip:.3} s, IGRF-14 degree 13 {t_igrf:.3} s ({:.2} x), degree 1 {t_igrf1:.3} s ({:.2} x) (best of 3)",
+        t_orbit / 0.1,
+        t_igrf / t_dip,
+        t_igrf1 / t_dip
+    );
 }

@@ -35,6 +35,10 @@ const BASES: &[(&str, &[(&str, f64)])] = &[
         &[SHORT[0], SHORT[1], SHORT[2], ("formulation", 1.0), ("riccati_method", 1.0)],
     ),
     ("mean elements, asymptotic", &[("formulation", 1.0), ("impulses_per_orbit", 0.0)]),
+    (
+        "Cartesian, IGRF-14 design dipole",
+        &[SHORT[0], SHORT[1], SHORT[2], ("field_from_igrf", 1.0), ("start_epoch_jd", 2_461_041.5)],
+    ),
 ];
 /// A 0.25-orbit horizon (the runs go past it) on a coarse Riccati grid.
 const SHORT: [(&str, f64); 3] =
@@ -118,6 +122,11 @@ fn every_parameter_changes_the_command_where_it_applies() {
             let v1 = changed(&var.name, current, &var.kind);
             params.retain(|p| p.0 != var.name);
             params.push((var.name.as_str(), v1));
+            // field_from_igrf needs an epoch, and an epoch alone does not apply: the smallest
+            // change that turns the IGRF-14 design on sets both.
+            if var.name == "field_from_igrf" && v1 == 1.0 {
+                params.push(("start_epoch_jd", 2_461_041.5));
+            }
             let sig1 = match signature(&params) {
                 Ok(s) => s,
                 Err(e) if e.contains("does not apply") => continue,

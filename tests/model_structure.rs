@@ -222,6 +222,9 @@ fn declared_bounds_are_accepted() {
     let context = |id: &str, name: &str, at_max: bool| -> Vec<(&str, f64)> {
         match (name, at_max) {
             ("chief_e", true) if id == "FormationPlant" => vec![("chief_a", 1e23)],
+            // IGRF-14 needs an absolute epoch, and its degree applies only with it.
+            ("field_model", true) => vec![("start_epoch_jd", 2_461_041.5)],
+            ("igrf_degree", _) => vec![("field_model", 1.0), ("start_epoch_jd", 2_461_041.5)],
             // The controller's largest eccentricity (0.99): perigee above R_e, a Riccati step that
             // resolves the 830 s perigee passage, within the design budget.
             ("chief_e", true) => vec![

@@ -254,8 +254,9 @@ pub struct SphericalField {
     pub b_phi: f64,
 }
 
-/// The Gauss coefficients of IGRF-14 at one date [nT], all 13 degrees.
-#[derive(Clone, Debug, PartialEq)]
+/// The Gauss coefficients of IGRF-14 at one date [nT], all 13 degrees (`Copy`: 1.7 kB, so the
+/// plant's force model that holds them stays `Copy`).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coefficients {
     year: f64,
     g: [f64; N_NM],

@@ -120,9 +120,17 @@ impl From<DipoleParams> for Dipole {
 }
 
 impl Dipole {
-    /// Dipole axis m̂ in ECI at time t (as [`DipoleParams::axis_eci`]).
+    /// Dipole axis m̂ in ECI at time t (as [`DipoleParams::axis_eci`]): the Earth-fixed axis
+    /// turned by the Greenwich angle θ_g0 + ω_E t.
     pub fn axis_eci(&self, t: f64) -> Vector3<f64> {
-        let (s, c) = (self.params.greenwich0 + self.params.omega_e * t).sin_cos();
+        self.axis_at_angle(self.params.greenwich0 + self.params.omega_e * t)
+    }
+
+    /// Dipole axis m̂ in ECI when the Earth-fixed frame is turned by `rotation_angle` [rad] about
+    /// the common 3-axis (a Greenwich angle, or the IAU 2000 Earth rotation angle of an absolute
+    /// epoch, [`crate::astro::epoch::StartEpoch::earth_rotation_angle`]).
+    pub fn axis_at_angle(&self, rotation_angle: f64) -> Vector3<f64> {
+        let (s, c) = rotation_angle.sin_cos();
         let m = &self.axis_ef;
         Vector3::new(c * m.x - s * m.y, s * m.x + c * m.y, m.z)
     }

@@ -19,6 +19,8 @@ fn base_units(unit: &str) -> &'static str {
     match unit {
         "m" => r#"m="1""#,
         "s" => r#"s="1""#,
+        // The day (a Julian date's unit): 86400 s.
+        "d" => r#"s="1" factor="86400""#,
         "m/s" => r#"m="1" s="-1""#,
         "m/s2" => r#"m="1" s="-2""#,
         "m3/s2" => r#"m="3" s="-2""#,

@@ -5,6 +5,8 @@ pub mod controller;
 pub mod plant;
 
 use crate::astro::constants::GravityParams;
+use crate::astro::epoch::StartEpoch;
+use crate::astro::igrf::Coefficients;
 use crate::astro::kepler::InitialElements;
 use crate::astro::magnetic_field::DipoleParams;
 use crate::astro::{OutOfDomain, Quantity};
@@ -19,7 +21,28 @@ trait SharedParams {
     fn gravity_mut(&mut self) -> &mut GravityParams;
     fn field(&self) -> &DipoleParams;
     fn field_mut(&mut self) -> &mut DipoleParams;
+    fn start_epoch_jd(&self) -> f64;
+    fn start_epoch_jd_mut(&mut self) -> &mut f64;
 }
+
+/// The absolute epoch of t = 0 from `start_epoch_jd` (0: none), with the IGRF-14 coefficients
+/// of its decimal year (evaluated once; the secular variation over a run of days, at most
+/// ~0.1 % of |B| per year, is neglected). Refused, naming `start_epoch_jd`, outside
+/// 1900.0–2030.0 (IGRF-14's validity; JD 2415020.5–2462502.5) or when not a usable Julian date.
+pub fn start_epoch(jd: f64) -> Result<Option<(StartEpoch, Coefficients)>, String> {
+    if jd == 0.0 {
+        return Ok(None);
+    }
+    let err = |e: &dyn std::fmt::Display| {
+        format!("start_epoch_jd = {jd:?} (Julian date UTC of t = 0; 0 = none): {e}")
+    };
+    let epoch = StartEpoch::from_julian_date_utc(jd).map_err(|e| err(&e))?;
+    let coefficients = Coefficients::at(epoch.decimal_year(0.0)).map_err(|e| err(&e))?;
+    Ok(Some((epoch, coefficients)))
+}
+
+/// Description of `start_epoch_jd`, shared by both models.
+const START_EPOCH_DESCRIPTION: &str = "Absolute epoch of t = 0 as a Julian date in UTC (0 = none, the default), carried as a Real because the variable table has no String type (an f64 Julian date resolves about 40 us). When set: the Earth rotation angle is the IAU 2000 ERA of the epoch + t (IERS Conventions 2010 eq. 5.15, UT1 = UTC) instead of greenwich_angle0 + omega_E t (so greenwich_angle0 must stay 0), and IGRF-14 takes the Gauss coefficients of the epoch's decimal year, evaluated once at initialization (the secular variation over the run is neglected); plant: field_model = 1 needs it; controller: used only with field_from_igrf. Must lie in 1900.0-2030.0 (JD 2415020.5-2462502.5), the validity of IGRF-14";
 
 /// The variable that carries a physical quantity: the same name in both models.
 pub fn variable(q: Quantity) -> &'static str {
@@ -75,5 +98,6 @@ fn shared_parameters<M: SharedParams>(t: &mut Table<M>, chief: &str, m0: &str, e
         .real_param("R_B", "m", "Reference radius of the dipole field (IGRF: 6371.2 km)", None, None, |m, _| m.field().r_ref, |m, _, v| m.field_mut().r_ref = v)
         .real_param("dipole_coelevation", "rad", "Coelevation of the dipole axis (southern-pointing, direction of g11, h11, g10) in the Earth-fixed frame (DGRF 1975: 168.7 deg)", None, None, |m, _| m.field().coelevation, |m, _, v| m.field_mut().coelevation = v)
         .real_param("dipole_longitude", "rad", "East longitude of the dipole axis in the Earth-fixed frame (DGRF 1975: 109.5 deg)", None, None, |m, _| m.field().east_longitude, |m, _, v| m.field_mut().east_longitude = v)
-        .real_param("greenwich_angle0", "rad", "Greenwich sidereal angle at t = 0", None, None, |m, _| m.field().greenwich0, |m, _, v| m.field_mut().greenwich0 = v);
+        .real_param("greenwich_angle0", "rad", "Greenwich sidereal angle at t = 0 (without start_epoch_jd: the Earth-fixed frame turns by greenwich_angle0 + omega_E t)", None, None, |m, _| m.field().greenwich0, |m, _, v| m.field_mut().greenwich0 = v)
+        .real_param("start_epoch_jd", "d", START_EPOCH_DESCRIPTION, None, None, |m, _| m.start_epoch_jd(), |m, _, v| *m.start_epoch_jd_mut() = v);
 }

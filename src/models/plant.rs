@@ -1,6 +1,7 @@
 //! The formation plant as an FMU model: its variable table and the glue to [`crate::plant`].
 
 use crate::astro::constants::GravityParams;
+use crate::astro::igrf;
 use crate::astro::kepler::{self, InitialElements as ChiefOrbit};
 use crate::astro::lorentz;
 use crate::astro::magnetic_field::DipoleParams;
@@ -10,7 +11,7 @@ use crate::fmi::bytes::{ByteReader, ByteWriter};
 use crate::fmi::log::Logger;
 use crate::fmi::model::{Causality, DefaultExperiment, DiscreteUpdate, Feedthrough, Model, Table, Variable};
 use crate::fmi::status::ModelError;
-use crate::plant::dynamics::{Forces, State};
+use crate::plant::dynamics::{EarthRotation, Field, FieldModel, Forces, State};
 use crate::plant::integrator::Integrator;
 use crate::plant::{Plant, PlantInputs};
 use nalgebra::Vector3;
@@ -37,8 +38,14 @@ pub struct PlantParams {
     pub rho_dot0: Vector3<f64>,
     /// Gravity constants.
     pub gravity: GravityParams,
-    /// Field model.
+    /// Dipole parameters (the field with `field_model = 0`; ω_E of v_rel always).
     pub field: DipoleParams,
+    /// 0: tilted dipole; 1: IGRF-14.
+    pub field_model: i64,
+    /// IGRF truncation degree (1..=13).
+    pub igrf_degree: i64,
+    /// Julian date (UTC) of t = 0; 0 = no absolute epoch.
+    pub start_epoch_jd: f64,
     /// The chief_* elements are Brouwer mean elements (converted to osculating at initialization).
     pub chief_mean: bool,
     /// J2 on.
@@ -69,6 +76,9 @@ impl Default for PlantParams {
             rho_dot0,
             gravity,
             field: DipoleParams::default(),
+            field_model: 0,
+            igrf_degree: igrf::MAX_DEGREE as i64,
+            start_epoch_jd: 0.0,
             chief_mean: false,
             j2: true,
             lorentz: true,
@@ -105,12 +115,72 @@ impl PlantParams {
         if !(0..=1).contains(&self.integrator) {
             return Err(format!("integrator = {} must be 0 (RK4) or 1 (DOP853)", self.integrator));
         }
-        Ok(())
+        self.geomagnetic_field().map(|_| ())
     }
 
-    /// The force model these parameters describe.
-    pub fn forces(&self) -> Forces {
-        Forces { gravity: self.gravity, field: self.field.into(), j2: self.j2, lorentz: self.lorentz }
+    /// The field these parameters select, with its checks (errors name the variables):
+    /// `field_model` 0 (dipole) or 1 (IGRF-14, which needs `start_epoch_jd`), `igrf_degree` in
+    /// 1..=13 and only with IGRF, `start_epoch_jd` in 1900.0–2030.0 and not together with a
+    /// non-zero `greenwich_angle0` (the ERA replaces it); with IGRF the dipole's B0, R_B and axis
+    /// do not apply and must stay at their defaults.
+    pub fn geomagnetic_field(&self) -> Result<Field, String> {
+        let igrf = match self.field_model {
+            0 => false,
+            1 => true,
+            m => return Err(format!("field_model = {m} must be 0 (tilted dipole) or 1 (IGRF-14)")),
+        };
+        let max = igrf::MAX_DEGREE as i64;
+        let degree = match self.igrf_degree {
+            n @ 1.. if n <= max => n as usize,
+            n => return Err(format!("igrf_degree = {n} must lie in 1..={max}")),
+        };
+        if !igrf && self.igrf_degree != max {
+            return Err(format!(
+                "igrf_degree = {} does not apply with field_model = 0 (the tilted dipole): leave it at its default ({max})",
+                self.igrf_degree
+            ));
+        }
+        let epoch = super::start_epoch(self.start_epoch_jd)?;
+        if epoch.is_some() && self.field.greenwich0 != 0.0 {
+            return Err(format!(
+                "start_epoch_jd = {:?} and greenwich_angle0 = {:?} both set the Earth's rotation angle: with an epoch it is the IAU 2000 Earth rotation angle; leave greenwich_angle0 at 0",
+                self.start_epoch_jd, self.field.greenwich0
+            ));
+        }
+        let model = match (igrf, epoch) {
+            (false, _) => FieldModel::Dipole,
+            (true, None) => {
+                return Err(
+                    "field_model = 1 (IGRF-14) needs start_epoch_jd (the Julian date UTC of t = 0): the coefficients are those of a date, and the Earth rotation angle comes from it"
+                        .into(),
+                );
+            }
+            (true, Some((_, coefficients))) => {
+                let d = DipoleParams::default();
+                for (name, v, v0) in [
+                    ("B0", self.field.b0, d.b0),
+                    ("R_B", self.field.r_ref, d.r_ref),
+                    ("dipole_coelevation", self.field.coelevation, d.coelevation),
+                    ("dipole_longitude", self.field.east_longitude, d.east_longitude),
+                ] {
+                    if v.to_bits() != v0.to_bits() {
+                        return Err(format!(
+                            "{name} = {v:?} does not apply with field_model = 1 (IGRF-14 gives the field): leave it at its default ({v0:?})"
+                        ));
+                    }
+                }
+                FieldModel::Igrf { coefficients, degree }
+            }
+        };
+        let rotation = epoch.map_or(EarthRotation::Uniform, |(e, _)| EarthRotation::Era(e));
+        Ok(Field { dipole: self.field.into(), model, rotation })
+    }
+
+    /// The force model these parameters describe (after [`Self::validate`]; an invalid field
+    /// selection is the error of [`Self::geomagnetic_field`]).
+    pub fn forces(&self) -> Result<Forces, String> {
+        let field = self.geomagnetic_field()?;
+        Ok(Forces { gravity: self.gravity, field, j2: self.j2, lorentz: self.lorentz })
     }
 
     /// The integrator these parameters describe.
@@ -122,28 +192,16 @@ impl PlantParams {
         }
     }
 
-    /// A plant at the initial state these parameters describe.
-    pub fn build(&self, t0: f64) -> Plant {
-        if self.chief_mean {
+    /// A plant at the initial state these parameters describe (the error of [`Self::forces`]
+    /// for an invalid field selection; call [`Self::validate`] first for the other checks).
+    pub fn build(&self, t0: f64) -> Result<Plant, String> {
+        let forces = self.forces()?;
+        Ok(if self.chief_mean {
             let (r, v) = mean_elements::state_from_mean(&self.chief.nonsingular(), &self.gravity);
-            Plant::from_chief_state(
-                self.forces(),
-                self.integrator(),
-                t0,
-                (&r, &v),
-                &self.rho0,
-                &self.rho_dot0,
-            )
+            Plant::from_chief_state(forces, self.integrator(), t0, (&r, &v), &self.rho0, &self.rho_dot0)
         } else {
-            Plant::new(
-                self.forces(),
-                self.integrator(),
-                t0,
-                &self.chief.elements(),
-                &self.rho0,
-                &self.rho_dot0,
-            )
-        }
+            Plant::new(forces, self.integrator(), t0, &self.chief.elements(), &self.rho0, &self.rho_dot0)
+        })
     }
 }
 
@@ -205,6 +263,12 @@ impl super::SharedParams for PlantModel {
     fn field_mut(&mut self) -> &mut DipoleParams {
         &mut self.p.field
     }
+    fn start_epoch_jd(&self) -> f64 {
+        self.p.start_epoch_jd
+    }
+    fn start_epoch_jd_mut(&mut self) -> &mut f64 {
+        &mut self.p.start_epoch_jd
+    }
 }
 
 impl PlantModel {
@@ -263,6 +327,8 @@ fn table() -> Vec<Variable<PlantModel>> {
         .boolean("chief_mean_elements", "The chief_* elements are Brouwer mean elements (first order, Schaub & Junkins App. F), converted to osculating at initialization", Parameter, |m| m.p.chief_mean as i64, Some(|m, v| m.p.chief_mean = v != 0))
         .boolean("enable_J2", "Include the J2 perturbation on chief and deputy", Parameter, |m| m.p.j2 as i64, Some(|m, v| m.p.j2 = v != 0))
         .boolean("enable_lorentz", "Include the Lorentz force on the charged deputy", Parameter, |m| m.p.lorentz as i64, Some(|m, v| m.p.lorentz = v != 0))
+        .integer("field_model", "Geomagnetic field of the Lorentz force (eq. 9a) and of B_*: 0 = tilted dipole co-rotating with the Earth (B0, R_B, dipole_coelevation, dipole_longitude; the papers' model), 1 = IGRF-14 of IAGA V-MOD (degree igrf_degree, coefficients of the decimal year at start_epoch_jd, which it needs)", Parameter, Some(0), Some(1), |m| m.p.field_model, Some(|m, v| m.p.field_model = v))
+        .integer("igrf_degree", "Truncation degree N of IGRF-14 (field_model = 1): 1..=13, 13 = the full main field, 1 = the centred dipole (g10, g11, h11) of the epoch", Parameter, Some(1), Some(13), |m| m.p.igrf_degree, Some(|m, v| m.p.igrf_degree = v))
         .integer("integrator", "Integration method: 0 = fixed-step RK4 (step rk4_step), 1 = adaptive DOP853 (rel_tol, abs_tol)", Parameter, Some(0), Some(1), |m| m.p.integrator, Some(|m, v| m.p.integrator = v))
         .real_param("rk4_step", "s", "Maximum RK4 step; each communication step is cut into equal substeps no longer than this", None, None, |m, _| m.p.rk4_step, |m, _, v| m.p.rk4_step = v)
         .real_param("rel_tol", "1", "DOP853 relative tolerance", None, None, |m, _| m.p.rel_tol, |m, _, v| m.p.rel_tol = v)
@@ -284,7 +350,7 @@ fn table() -> Vec<Variable<PlantModel>> {
         .real("chief_osc_raan", "rad", "Chief osculating right ascension of the ascending node (0 for an equatorial orbit)", Output, |m, _| m.osculating()[3], None)
         .real("chief_osc_argp", "rad", "Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)", Output, |m, _| m.osculating()[4], None)
         .real("chief_true_anomaly", "rad", "Chief osculating true anomaly", Output, |m, _| m.osculating()[5], None)
-        .real_vec3("B", "T", "Geomagnetic field at the deputy, ECI", Output, false, |m, k| m.out.b[k], None)
+        .real_vec3("B", "T", "Geomagnetic field at the deputy, ECI (the model of field_model)", Output, false, |m, k| m.out.b[k], None)
         .real_vec3("f_L", "m/s2", "Lorentz acceleration on the deputy for the current q_m, ECI", Output, false, |m, k| m.out.f_l[k], None)
         .feedthrough(3, Feedthrough::Inputs(&["q_m"]))
         .real("dv_total", "m/s", "Sum of the magnitudes of the impulses applied so far", Output, |m, _| m.plant.as_ref().map_or(0.0, |p| p.dv_total), None)
@@ -335,7 +401,7 @@ impl Model for PlantModel {
         log: &dyn Logger,
     ) -> Result<(), ModelError> {
         self.p.validate()?;
-        self.plant = Some(self.p.build(start_time));
+        self.plant = Some(self.p.build(start_time)?);
         self.warned = [false; 2];
         let period = kepler::period(self.p.gravity.mu, self.p.chief.a);
         if self.p.integrator == 0 && self.p.rk4_step > WARN_RK4_FRACTION * period {
@@ -471,7 +537,7 @@ impl Model for PlantModel {
         if r.bool()? {
             // The same validation as initialization before anything is built from the parameters.
             self.p.validate()?;
-            let mut p = self.p.build(0.0);
+            let mut p = self.p.build(0.0)?;
             p.t = r.f64()?;
             let x = r.f64s()?;
             if x.len() != p.x.len() {

@@ -5,9 +5,118 @@
 //! the relative state at full precision (no cancellation of two 7000 km positions).
 
 use crate::astro::constants::GravityParams;
+use crate::astro::epoch::StartEpoch;
+use crate::astro::igrf::Coefficients;
 use crate::astro::magnetic_field::{Dipole, DipoleParams};
 use crate::astro::{gravity, lorentz};
 use nalgebra::{SVector, Vector3};
+
+/// How the Earth-fixed frame turns about the ECI 3-axis: the rotation angle θ(t).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum EarthRotation {
+    /// θ = θ_g0 + ω_E t with the dipole parameters' `greenwich0` and `omega_e` (no absolute
+    /// epoch: the papers' model).
+    Uniform,
+    /// The IAU 2000 Earth rotation angle at the start epoch + t (IERS Conventions 2010 eq. 5.15,
+    /// UT1 ≈ UTC; [`StartEpoch::earth_rotation_angle`]).
+    Era(StartEpoch),
+}
+
+/// Which geomagnetic field acts on the charged deputy.
+// The IGRF variant holds its 1.7 kB of coefficients inline so that the force model stays `Copy`
+// and is read without an indirection in every derivative; there is one per plant.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FieldModel {
+    /// The tilted dipole of [`Field::dipole`] (paper 2 eq. 9a; Wertz App. H).
+    Dipole,
+    /// IGRF-14 with the Gauss coefficients of one date (the start epoch; the secular variation
+    /// during a run is neglected), truncated at `degree` (1..=13; 1 is the centred dipole).
+    Igrf {
+        /// Gauss coefficients [nT].
+        coefficients: Coefficients,
+        /// Truncation degree N.
+        degree: usize,
+    },
+}
+
+/// The geomagnetic field in ECI: a model in the Earth-fixed frame and the Earth's rotation.
+/// The dipole parameters also give ω_E of the co-rotating plasma, v_rel = v − ω_E × r (eq. 9b),
+/// for every model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Field {
+    /// The dipole (the field of [`FieldModel::Dipole`]; its `omega_e` is the ω_E of v_rel and,
+    /// with `greenwich0`, the uniform rotation).
+    pub dipole: Dipole,
+    /// Which field.
+    pub model: FieldModel,
+    /// How the Earth-fixed frame turns.
+    pub rotation: EarthRotation,
+}
+
+impl From<Dipole> for Field {
+    fn from(dipole: Dipole) -> Self {
+        Self { dipole, model: FieldModel::Dipole, rotation: EarthRotation::Uniform }
+    }
+}
+
+impl From<DipoleParams> for Field {
+    fn from(p: DipoleParams) -> Self {
+        Dipole::from(p).into()
+    }
+}
+
+/// The field's orientation at one time, shared by several evaluations (RK4's two midpoint
+/// stages, chief and deputy): the Earth rotation angle and the dipole axis m̂ in ECI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Orientation {
+    /// Rotation angle of the Earth-fixed frame [rad].
+    pub angle: f64,
+    /// Dipole axis in ECI (for [`FieldModel::Dipole`]; zero otherwise).
+    pub axis: Vector3<f64>,
+}
+
+impl Field {
+    /// Rotation angle θ(t) of the Earth-fixed frame [rad].
+    pub fn rotation_angle(&self, t: f64) -> f64 {
+        match self.rotation {
+            EarthRotation::Uniform => self.dipole.params.greenwich0 + self.dipole.params.omega_e * t,
+            EarthRotation::Era(epoch) => epoch.earth_rotation_angle(t),
+        }
+    }
+
+    /// The orientation at time t. For the dipole with uniform rotation the axis is
+    /// [`Dipole::axis_eci`] bit for bit.
+    pub fn orientation(&self, t: f64) -> Orientation {
+        let angle = self.rotation_angle(t);
+        let axis = match self.model {
+            FieldModel::Dipole => self.dipole.axis_at_angle(angle),
+            FieldModel::Igrf { .. } => Vector3::zeros(),
+        };
+        Orientation { angle, axis }
+    }
+
+    /// Field b_G [T] at ECI position r for a known orientation. IGRF at r = 0 (no field there) is
+    /// NaN, as the dipole's is, so the state goes non-finite and the step is refused.
+    pub fn field_at(&self, o: &Orientation, r: &Vector3<f64>) -> Vector3<f64> {
+        match &self.model {
+            FieldModel::Dipole => self.dipole.params.field_with_axis(&o.axis, r),
+            FieldModel::Igrf { coefficients, degree } => {
+                coefficients.field_eci(*degree, o.angle, r).unwrap_or_else(|_| Vector3::repeat(f64::NAN))
+            }
+        }
+    }
+
+    /// Field b_G [T] at ECI position r and time t.
+    pub fn field(&self, t: f64, r: &Vector3<f64>) -> Vector3<f64> {
+        self.field_at(&self.orientation(t), r)
+    }
+
+    /// Earth angular velocity vector ω_E ĝ3 of v_rel [rad/s].
+    pub fn omega_vec(&self) -> Vector3<f64> {
+        self.dipole.omega_vec()
+    }
+}
 
 /// Formation state [r_c, v_c, ρ_G, ρ̇_G] in ECI [m, m/s].
 pub type State = SVector<f64, 12>;
@@ -17,8 +126,8 @@ pub type State = SVector<f64, 12>;
 pub struct Forces {
     /// Gravity constants (μ, R_e, J2).
     pub gravity: GravityParams,
-    /// Geomagnetic field model.
-    pub field: Dipole,
+    /// Geomagnetic field model and Earth rotation.
+    pub field: Field,
     /// Include the J2 perturbation on both spacecraft.
     pub j2: bool,
     /// Include the Lorentz force on the deputy.
@@ -69,38 +178,32 @@ impl Forces {
 
     /// Lorentz acceleration on the deputy at (t, r_d, v_d) for specific charge q̂ (eq. 9a).
     pub fn lorentz(&self, t: f64, q_m: f64, r_d: &Vector3<f64>, v_d: &Vector3<f64>) -> Vector3<f64> {
-        self.lorentz_with_axis(&self.field.axis_eci(t), q_m, r_d, v_d)
+        self.lorentz_at(&self.field.orientation(t), q_m, r_d, v_d)
     }
 
-    /// As [`Forces::lorentz`], for the dipole axis m̂(t) already computed.
-    fn lorentz_with_axis(
-        &self,
-        axis: &Vector3<f64>,
-        q_m: f64,
-        r_d: &Vector3<f64>,
-        v_d: &Vector3<f64>,
-    ) -> Vector3<f64> {
+    /// As [`Forces::lorentz`], for the field orientation at t already computed.
+    fn lorentz_at(&self, o: &Orientation, q_m: f64, r_d: &Vector3<f64>, v_d: &Vector3<f64>) -> Vector3<f64> {
         if !self.lorentz || q_m == 0.0 {
             return Vector3::zeros();
         }
-        let b = self.field.params.field_with_axis(axis, r_d);
+        let b = self.field.field_at(o, r_d);
         let v_rel = lorentz::relative_velocity(&self.field.omega_vec(), r_d, v_d);
         lorentz::acceleration(q_m, &v_rel, &b)
     }
 
     /// Time derivative of the state (eq. 6a and eq. 7 with f_ct from eq. 9a), q̂ held constant.
     pub fn derivative(&self, t: f64, q_m: f64, x: &State) -> State {
-        self.derivative_with_axis(&self.field.axis_eci(t), q_m, x)
+        self.derivative_at(&self.field.orientation(t), q_m, x)
     }
 
-    /// As [`Forces::derivative`], for the dipole axis m̂(t) already computed (RK4's two midpoint
-    /// stages share it).
-    pub fn derivative_with_axis(&self, axis: &Vector3<f64>, q_m: f64, x: &State) -> State {
+    /// As [`Forces::derivative`], for the field orientation at t already computed (RK4's two
+    /// midpoint stages share it).
+    pub fn derivative_at(&self, o: &Orientation, q_m: f64, x: &State) -> State {
         let (r_c, v_c, rho, rho_dot) = split(x);
         let r_d = r_c + rho;
         let v_d = v_c + rho_dot;
         let a_c = self.gravity(&r_c);
-        let a_rel = self.gravity(&r_d) - a_c + self.lorentz_with_axis(axis, q_m, &r_d, &v_d);
+        let a_rel = self.gravity(&r_d) - a_c + self.lorentz_at(o, q_m, &r_d, &v_d);
         join(&v_c, &a_c, &rho_dot, &a_rel)
     }
 }

@@ -32,10 +32,10 @@ impl Default for Integrator {
 
 /// One classical RK4 step of length h.
 pub fn rk4_step(forces: &Forces, q_m: f64, t: f64, x: &State, h: f64) -> State {
-    let mid = forces.field.axis_eci(t + 0.5 * h);
+    let mid = forces.field.orientation(t + 0.5 * h);
     let k1 = forces.derivative(t, q_m, x);
-    let k2 = forces.derivative_with_axis(&mid, q_m, &(x + k1 * (0.5 * h)));
-    let k3 = forces.derivative_with_axis(&mid, q_m, &(x + k2 * (0.5 * h)));
+    let k2 = forces.derivative_at(&mid, q_m, &(x + k1 * (0.5 * h)));
+    let k3 = forces.derivative_at(&mid, q_m, &(x + k2 * (0.5 * h)));
     let k4 = forces.derivative(t + h, q_m, &(x + k3 * h));
     x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
 }

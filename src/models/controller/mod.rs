@@ -69,6 +69,12 @@ impl super::SharedParams for ControllerModel {
     fn field_mut(&mut self) -> &mut DipoleParams {
         &mut self.p.field
     }
+    fn start_epoch_jd(&self) -> f64 {
+        self.p.start_epoch_jd
+    }
+    fn start_epoch_jd_mut(&mut self) -> &mut f64 {
+        &mut self.p.start_epoch_jd
+    }
 }
 
 impl ControllerModel {
@@ -147,6 +153,7 @@ fn table() -> Vec<Variable<ControllerModel>> {
         .real_param("riccati_step", "s", "Step of the backward Riccati pass (eq. 19a)", None, None, |m, _| m.p.riccati_step, |m, _, v| m.p.riccati_step = v)
         .integer("riccati_store_every", "P(t) is stored every this many Riccati steps (Hermite interpolation between)", Parameter, Some(1), Some(1_000_000), |m| m.p.riccati_store_every, Some(|m, v| m.p.riccati_store_every = v))
         .integer("riccati_method", "Integrator of the backward Riccati pass (eq. 19a): 0 = RK4 (the reference for non-stiff weights), 1 = Radau IIA, fifth order, L-stable (stiff weights, e.g. paper 1 with SI scaling)", Parameter, Some(0), Some(1), |m| m.p.riccati_method, Some(|m, v| m.p.riccati_method = v))
+        .boolean("field_from_igrf", "Take the design dipole from IGRF-14 at start_epoch_jd (which it needs): B0, coelevation and east longitude of the centred dipole (g10, g11, h11) of the epoch's decimal year, R_B = 6371.2 km, and the Greenwich angle at t = 0 from the IAU 2000 Earth rotation angle of the epoch, so that the design matches a plant with field_model = 1 and the same epoch to first order; B0, R_B, dipole_coelevation, dipole_longitude and greenwich_angle0 then stay at their defaults", Parameter, |m| m.p.field_from_igrf as i64, Some(|m, v| m.p.field_from_igrf = v != 0))
         .integer("formulation", "Control formulation: 0 = Cartesian hybrid LQR (Vatankhahghadim & Damaren 2017), 1 = mean-element asymptotic LQR (Sobiesiak & Damaren 2015; chief_* are then mean elements)", Parameter, Some(0), Some(1), |m| m.p.formulation, Some(|m, v| m.p.formulation = v))
         .real_param("dz_a", "m", "Reference differential mean semimajor axis (formulation 1, paper 1 Table 1)", None, None, |m, _| m.p.dz_r[0], |m, _, v| m.p.dz_r[0] = v)
         .real_param("dz_i", "rad", "Reference differential mean inclination (formulation 1)", None, None, |m, _| m.p.dz_r[1], |m, _, v| m.p.dz_r[1] = v)

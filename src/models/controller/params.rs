@@ -26,8 +26,12 @@ pub struct ControllerParams {
     pub chief: ChiefOrbit,
     /// Gravity constants: μ for both formulations, J2 and R_e of the mean-element map.
     pub gravity: GravityParams,
-    /// Field model of the design.
+    /// Field model of the design (replaced by IGRF-14's dipole with `field_from_igrf`).
     pub field: DipoleParams,
+    /// Julian date (UTC) of t = 0; 0 = none. Used only with `field_from_igrf`.
+    pub start_epoch_jd: f64,
+    /// The design dipole and Greenwich angle from IGRF-14 and the ERA at `start_epoch_jd`.
+    pub field_from_igrf: bool,
     /// 0: Cartesian hybrid LQR (paper 2); 1: mean-element laws (paper 1).
     pub formulation: i64,
     /// 0: circular reference (eq. 12–13); 1: elliptic (eq. 14–16).
@@ -86,6 +90,8 @@ impl Default for ControllerParams {
             chief: crate::models::plant::PAPER2_SEC42,
             gravity: GravityParams::default(),
             field: DipoleParams::default(),
+            start_epoch_jd: 0.0,
+            field_from_igrf: false,
             formulation: 0,
             reference: 1,
             eq16_reading: 1,
@@ -157,7 +163,7 @@ impl ControllerParams {
         let config = ControllerConfig {
             chief: self.chief,
             gravity: self.gravity,
-            field: self.field,
+            field: self.design_field()?,
             impulses_per_orbit,
             first_impulse: non_negative("first_impulse", self.first_impulse)?,
             horizon_orbits: positive("horizon_orbits", self.horizon_orbits)?,
@@ -174,6 +180,30 @@ impl ControllerParams {
         };
         config.validate().map_err(|e| self.explain(&config, e))?;
         Ok(config)
+    }
+
+    /// The design's dipole: the parameters B0, R_B, dipole_* and greenwich_angle0, or with
+    /// `field_from_igrf` the centred dipole of IGRF-14 at the start epoch
+    /// ([`crate::astro::igrf::Coefficients::dipole_params`]: B0 = √(g10² + g11² + h11²), axis
+    /// along (g11, h11, g10)) turned by the epoch's IAU 2000 Earth rotation angle at t = 0 and
+    /// rotating at omega_E. The plant's IGRF field of degree 1 with the same epoch is this dipole
+    /// (up to the rotation rate: the ERA's 7.2921151e-5 rad/s against omega_E, 6e-8 apart).
+    pub fn design_field(&self) -> Result<DipoleParams, String> {
+        let epoch = crate::models::start_epoch(self.start_epoch_jd)?;
+        if !self.field_from_igrf {
+            return Ok(self.field);
+        }
+        let Some((epoch, coefficients)) = epoch else {
+            return Err(
+                "field_from_igrf = true needs start_epoch_jd (the Julian date UTC of t = 0): the IGRF-14 dipole is that of a date, and the Greenwich angle its Earth rotation angle"
+                    .into(),
+            );
+        };
+        Ok(DipoleParams {
+            greenwich0: epoch.earth_rotation_angle(0.0),
+            omega_e: self.field.omega_e,
+            ..coefficients.dipole_params()
+        })
     }
 
     /// Paper 2's typed parameters.
@@ -343,6 +373,16 @@ impl ControllerParams {
             "first_impulse",
         ]
         .contains(&name);
+        if name == "start_epoch_jd" && !self.field_from_igrf {
+            return Some("field_from_igrf = false (the design uses the epoch only for its IGRF-14 dipole)");
+        }
+        if ["B0", "R_B", "dipole_coelevation", "dipole_longitude", "greenwich_angle0"].contains(&name)
+            && self.field_from_igrf
+        {
+            return Some(
+                "field_from_igrf = true (the design dipole and its Greenwich angle come from IGRF-14 and the Earth rotation angle at start_epoch_jd)",
+            );
+        }
         if self.formulation != 1 {
             return if me {
                 Some("formulation = 0 (the Cartesian law has no mean elements)")
