@@ -63,6 +63,24 @@ def fmt(v) -> str:
     return f"{v:.4g}" if 1e-2 <= abs(v) < 1e4 else f"{v:.3e}"
 
 
+def non_dipole_fraction(r_km: float = 7092.0, n: int = 2000) -> tuple[float, float]:
+    """RMS and max of |B_13 - B_1| / |B_13| on the sphere of radius r_km at 2026.0, with ppigrf
+    (independent of the Rust code): how much of the field the degrees 2-13 carry there."""
+    import datetime as dt
+
+    import numpy as np
+    import ppigrf
+
+    rng = np.random.default_rng(12)
+    colat = np.degrees(np.arccos(rng.uniform(-1.0, 1.0, n)))
+    lon = rng.uniform(0.0, 360.0, n)
+    date = dt.datetime(2025, 1, 1) + 0.2 * (dt.datetime(2030, 1, 1) - dt.datetime(2025, 1, 1))
+    full = np.array([np.ravel(b) for b in ppigrf.igrf_gc(r_km, colat, lon, date)])
+    dip = np.array([np.ravel(b) for b in ppigrf.igrf_gc(r_km, colat, lon, date, max_degree=1)])
+    frac = np.linalg.norm(full - dip, axis=0) / np.linalg.norm(full, axis=0)
+    return float(np.sqrt(np.mean(frac**2))), float(np.max(frac))
+
+
 def main() -> None:
     lines = [
         "# Paper 2's closed loops with IGRF-14 as the truth",
@@ -75,13 +93,14 @@ def main() -> None:
         "2026-01-01T00:00:00 UTC (`start_epoch_jd = 2461041.5`) and the IAU 2000 Earth rotation",
         "angle of that epoch; the controller keeps the papers' dipole design unless the row says",
         "*IGRF-14 design* (`field_from_igrf = true`: the design dipole is IGRF-14's g10, g11, h11",
-        "of the epoch, B0 = 29 716 nT, turned by the epoch's Earth rotation angle).",
+        "of the epoch, B0 = 29 717 nT, turned by the epoch's Earth rotation angle).",
         "",
         "Measures (from `metrics.json`, as in docs/RESULTS.md): RMS of |e_H| over the run, mean",
         "sum of |Δv_k| per orbit, RMS specific charge; ratios are against the dipole-truth row of",
         "the same scenario.",
         "",
     ]
+    speed, recovered = [], []
     for name, what in PAIRS:
         rows = []
         for label, suffix, sets in VARIANTS:
@@ -91,6 +110,11 @@ def main() -> None:
             print(f"{tag}: rms_position {m['rms_position']:.4g} m, dv/orbit {m['dv_per_orbit']:.4g} m/s, "
                   f"wall {m['wall']:.1f} s", flush=True)
         base = rows[0][1]
+        speed.append(rows[1][1]["wall"] / base["wall"])
+        truth, design = rows[1][1], rows[2][1]
+        recovered.append(tuple(
+            (truth[k] - design[k]) / (truth[k] - base[k]) if truth[k] != base[k] else float("nan")
+            for k in ("rms_position", "dv_per_orbit")))
         lines += [
             f"## {what}",
             "",
@@ -107,15 +131,34 @@ def main() -> None:
                 f"{fmt(m.get('rms_charge'))} | {m['wall']:.1f} |"
             )
         lines.append("")
+    rms_frac, max_frac = non_dipole_fraction()
     lines += [
         "## Reading",
         "",
         "The controller's model of the field enters only B_ct(t) of the linear model (eq. 10a) and",
-        "so the specific-charge command; the impulses of the hybrid law then absorb what the charge",
-        "does not achieve. The dipole of 2026 is weaker than that of 1975 (29 716 nT against",
-        "30 696 nT) and its axis lies elsewhere, and the higher degrees add up to about 10 % of |B|",
-        "at 700 km altitude; the rows show how much of that reaches the tracking error and the",
-        "thrust, and how much of it a design with the epoch's own dipole recovers.",
+        "so the specific-charge command; the impulses of the hybrid law absorb what the charge does",
+        "not achieve. The truth differs from the design in two ways: the dipole of 2026 is weaker",
+        "than that of 1975 (29 717 nT against 30 696 nT) with its axis 2.1 deg closer to the pole",
+        "(coelevation 170.8 deg against 168.7 deg), and the degrees 2-13 carry",
+        f"{100 * rms_frac:.1f} % of |B| (RMS, at most {100 * max_frac:.1f} %) on the sphere of radius",
+        "7092 km (ppigrf, 2000 random points). The Sec. 4.2 loop leans on the charge (RMS ~3e-4 C/kg),",
+        "and the field error shows in its tracking error and thrust; the design with the epoch's",
+        f"own dipole takes back {100 * recovered[0][0]:.0f} % of the increase of the RMS position error",
+        f"and {100 * recovered[0][1]:.0f} % of the extra Δv (the rest is, to first order, the non-dipole",
+        "part, which a dipole design cannot represent). The Sec. 4.4 loop commands an order of magnitude",
+        "less charge (~2e-5 C/kg) and its 20 impulses per orbit do the work, so the field barely",
+        "matters there.",
+        "",
+        "## Speed",
+        "",
+        "Wall time of the closed loop through the FMUs (the runs of the tables above):",
+    ]
+    for (name, _), ratio in zip(PAIRS, speed):
+        lines.append(f"- {name}: IGRF-14 truth / dipole truth = {ratio:.2f}")
+    lines += [
+        "",
+        "The plant alone (`cargo bench --bench plant`, one orbit of RK4 at 0.1 s, IGRF-14 degree 13",
+        "against the dipole in the same run) prints its own ratio.",
         "",
     ]
     DOC.write_text("\n".join(lines))
