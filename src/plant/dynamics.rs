@@ -41,8 +41,9 @@ pub enum FieldModel {
 }
 
 /// The geomagnetic field in ECI: a model in the Earth-fixed frame and the Earth's rotation.
-/// The dipole parameters also give ω_E of the co-rotating plasma, v_rel = v − ω_E × r (eq. 9b),
-/// for every model.
+/// The dipole parameters also give ω_E of the co-rotating plasma, v_rel = v − ω_E × r
+/// (paper 1 eq. 13), for every model; with an epoch the field turns by the ERA, whose rate
+/// (7.2921151e-5 rad/s) differs from the default ω_E by 1.0e-7 of it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Field {
     /// The dipole (the field of [`FieldModel::Dipole`]; its `omega_e` is the ω_E of v_rel and,

@@ -187,7 +187,7 @@ impl ControllerParams {
     /// ([`crate::astro::igrf::Coefficients::dipole_params`]: B0 = √(g10² + g11² + h11²), axis
     /// along (g11, h11, g10)) turned by the epoch's IAU 2000 Earth rotation angle at t = 0 and
     /// rotating at omega_E. The plant's IGRF field of degree 1 with the same epoch is this dipole
-    /// (up to the rotation rate: the ERA's 7.2921151e-5 rad/s against omega_E, 6e-8 apart).
+    /// (up to the rotation rate: the ERA's 7.2921151e-5 rad/s against omega_E, 1.0e-7 of it apart).
     pub fn design_field(&self) -> Result<DipoleParams, String> {
         let epoch = crate::models::start_epoch(self.start_epoch_jd)?;
         if !self.field_from_igrf {
