@@ -193,3 +193,34 @@ fn controller_design_dipole_is_the_epochs_igrf_dipole() {
     let p = ControllerParams { start_epoch_jd: 0.0, ..p };
     assert!(p.design_field().unwrap_err().contains("start_epoch_jd"));
 }
+
+/// The dipole path without an epoch is the papers' model bit for bit: the derivative equals the
+/// one assembled from the dipole's own axis and field (`Dipole::axis_eci`, `field_with_axis`)
+/// and eq. 6a, 7, 9a, compared by bits, at the midpoint orientation too.
+#[test]
+fn dipole_derivative_is_bit_identical_to_the_dipole_model() {
+    use lorentz_formation::astro::lorentz;
+    use lorentz_formation::plant::dynamics::{Forces, join, split};
+    let p =
+        PlantParams { field: DipoleParams { greenwich0: 0.3, ..Default::default() }, ..Default::default() };
+    let forces: Forces = p.forces().unwrap();
+    let plant = p.build(0.0).unwrap();
+    let dipole = lorentz_formation::astro::magnetic_field::Dipole::from(p.field);
+    for (k, t) in [0.0, 0.05, 1234.5, 59_000.25].into_iter().enumerate() {
+        let x = plant.x * (1.0 + 1e-4 * k as f64);
+        let q_m = 3e-4;
+        let (r_c, v_c, rho, rho_dot) = split(&x);
+        let (r_d, v_d) = (r_c + rho, v_c + rho_dot);
+        let b = dipole.params.field_with_axis(&dipole.axis_eci(t), &r_d);
+        let v_rel = lorentz::relative_velocity(&dipole.omega_vec(), &r_d, &v_d);
+        let a_c = forces.gravity(&r_c);
+        let a_rel = forces.gravity(&r_d) - a_c + lorentz::acceleration(q_m, &v_rel, &b);
+        let want = join(&v_c, &a_c, &rho_dot, &a_rel);
+        let got = forces.derivative(t, q_m, &x);
+        let got_mid = forces.derivative_at(&forces.field.orientation(t), q_m, &x);
+        for i in 0..12 {
+            assert_eq!(got[i].to_bits(), want[i].to_bits(), "t = {t}, component {i}");
+            assert_eq!(got_mid[i].to_bits(), want[i].to_bits(), "t = {t}, component {i}");
+        }
+    }
+}
