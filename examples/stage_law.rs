@@ -97,12 +97,12 @@ fn run(a: &Args) -> Result<(metrics::Metrics, f64), String> {
 
     // The deputy on the controller's reference at t = 0, as the FMU master places it.
     let mut pp = PlantParams::default();
-    let chief_only = pp.build(0.0);
+    let chief_only = pp.build(0.0)?;
     let m0 = measure(&chief_only.forces, &chief_only.x);
     let c0 = law.command(0.0, &m0, None);
     pp.rho0 = c0.rho_ref;
     pp.rho_dot0 = c0.rho_dot_ref;
-    let mut plant = pp.build(0.0);
+    let mut plant = pp.build(0.0)?;
     let forces = plant.forces;
 
     let mut samples = Vec::new();

@@ -120,6 +120,46 @@ def run(name: str, sets: list[str], tag: str, plots: bool = False) -> dict:
     return m
 
 
+def try_run(name: str, sets: list[str], tag: str) -> tuple[dict | None, str]:
+    """Like `run`, but a failed run returns (None, the master's last error line)."""
+    out = OUT / (name + tag)
+    cmd = [str(MASTER), "--quiet", "--no-plots", "--scenario", str(ROOT / "scenarios" / f"{name}.toml"),
+           "--fmu-dir", str(FMUS), "--out", str(out)]
+    for s in sets:
+        cmd += ["--set", s]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        errors = [l for l in done.stderr.splitlines() if "ERROR" in l or "Error" in l]
+        return None, (errors[0] if errors else done.stderr.strip().splitlines()[-1])
+    return json.loads((out / "metrics.json").read_text()), ""
+
+
+def fig7_si_section(scen: dict) -> list[str]:
+    """Paper 1 Fig. 7 with delta a in metres (me_scaling = 1): the design is stiff, so it needs
+    the Radau IIA Riccati pass (riccati_method = 1); what the closed loop then does."""
+    lines = ["## Paper 1 Fig. 7 with SI scaling", "",
+             "The Fig. 7 scenarios again, with the state scaled in SI units (delta a in metres,",
+             "`me_scaling = 1`) instead of delta a / a, the paper's weights unchanged. RK4 diverges on this",
+             "design at any practical step (peak closed-loop rate about 2300 1/s); the Radau IIA Riccati",
+             "pass (`riccati_method = 1`, 1 s) gives a finite design. The closed loop at the scenarios'",
+             "1 s communication step:", "",
+             "| scenario | R_k | paper dv per orbit [m/s] | ours, delta a / a [m/s] | ours, SI | outcome (SI) |",
+             "|---|---|---|---|---|---|"]
+    for name in [n for n in SCENARIOS if n.startswith("paper1_fig7")]:
+        sc = scen[name]
+        base, _ = try_run(name, [], "_fig7_relative_a")
+        si, err = try_run(name, ["controller.me_scaling=1", "controller.riccati_method=1"], "_fig7_si")
+        paper = sc.get("paper", {}).get("dv_per_orbit")
+        dv = lambda m: fmt(m["dv_per_orbit"]) if m else "-"
+        outcome = "ran: max |e_H| " + fmt(si["max_position_norm"]) + " m" if si else err.replace("|", "/")
+        lines.append(f"| {name} | {fmt(sc['controller']['me_R_k'])} | {fmt(paper)} | {dv(base)} | {dv(si)} | {outcome} |")
+    lines += ["", "With the paper's weights on SI-scaled states the law commands specific charges beyond",
+              "0.03 C/kg within the first minutes (the plant warns) and throws the deputy out of the",
+              "linearized regime; no delta-v per orbit exists to set beside the paper's. The weights of",
+              "Fig. 7 belong to the delta a / a scaling.", ""]
+    return lines
+
+
 def run_core(sc: dict, mode: str) -> dict:
     """The closed loop on the core (examples/stage_law.rs), ZOH or the law at every RK4 stage.
     Its parameters are the defaults of ControllerParams and PlantParams (paper 2 Sec. 4.2) but
@@ -335,6 +375,7 @@ def main() -> None:
                   f"![specific charge{which}](figures/{name}_specific_charge.png)", ""]
     lines += readings_section(all_runs, scen)
     lines += sensitivity_section(scen)
+    lines += fig7_si_section(scen)
     lines += [(ROOT / "docs" / "results_discussion.md").read_text()]
     DOC.write_text("\n".join(lines))
     print(f"wrote {DOC}")
