@@ -59,10 +59,15 @@ pub const REF_RADIUS: f64 = R_IGRF;
 
 /// Number of (n, m) pairs with 0 ≤ m ≤ n ≤ 13, stored in triangular order (n = 0 unused).
 const N_NM: usize = (MAX_DEGREE + 1) * (MAX_DEGREE + 2) / 2;
+/// Width of a row of R_n^m (m = 1..=13 at index m − 1) in the synthesis, padded with zeros so
+/// that the orders go in aligned pairs.
+const W: usize = MAX_DEGREE + 3;
 /// Span of the secular variation after the last model [yr].
 const SV_SPAN: f64 = 5.0;
 /// nT to T.
 const NANO: f64 = 1e-9;
+/// The orders m as floats (index m).
+const M_F64: [f64; W] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 0.0, 0.0];
 
 /// The Working Group V-MOD table, compiled in.
 const TABLE: &str = include_str!("../../data/igrf14coeffs.txt");
@@ -126,11 +131,18 @@ struct Model {
     rec_a: [f64; N_NM],
     rec_b: [f64; N_NM],
     /// √(n²−m²), the factor of R_{n−1}^m in dP_n^m/dθ.
+    /// (Read by the reference synthesis of the tests; the synthesis uses `pad_d`.)
+    #[cfg_attr(not(test), allow(dead_code))]
     deriv: [f64; N_NM],
     /// Sectoral factors √((2m−1)/(2m)), m ≥ 2 (index m).
     sectoral: [f64; MAX_DEGREE + 1],
     /// √(n(n+1)/2), the factor of P_n^1 in dP_n^0/dθ (index n).
     zonal_deriv: [f64; MAX_DEGREE + 1],
+    /// rec_a, rec_b and deriv of the orders m ≥ 1 in rows of fixed width, [n][m − 1], zero where
+    /// m ≥ n (rec_a, rec_b) or m > n (deriv): the layout of the synthesis' rows of R_n^m.
+    pad_a: [[f64; W]; MAX_DEGREE + 1],
+    pad_b: [[f64; W]; MAX_DEGREE + 1],
+    pad_d: [[f64; W]; MAX_DEGREE + 1],
 }
 
 fn model() -> &'static Model {
@@ -239,7 +251,19 @@ fn parse(text: &str) -> Result<Model, String> {
             }
         }
     }
-    Ok(Model { epochs, g, h, sv_g, sv_h, rec_a, rec_b, deriv, sectoral, zonal_deriv })
+    let mut pad_a = [[0.0; W]; MAX_DEGREE + 1];
+    let mut pad_b = [[0.0; W]; MAX_DEGREE + 1];
+    let mut pad_d = [[0.0; W]; MAX_DEGREE + 1];
+    for n in 1..=MAX_DEGREE {
+        for m in 1..=n {
+            if m < n {
+                pad_a[n][m - 1] = rec_a[nm(n, m)];
+                pad_b[n][m - 1] = rec_b[nm(n, m)];
+            }
+            pad_d[n][m - 1] = deriv[nm(n, m)];
+        }
+    }
+    Ok(Model { epochs, g, h, sv_g, sv_h, rec_a, rec_b, deriv, sectoral, zonal_deriv, pad_a, pad_b, pad_d })
 }
 
 /// Field components in the local spherical frame at (r, θ, φ) [T]: B_r outward, B_θ towards
@@ -259,8 +283,10 @@ pub struct SphericalField {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coefficients {
     year: f64,
-    g: [f64; N_NM],
-    h: [f64; N_NM],
+    /// g and h in triangular order, and one 0 after g_13^13, h_13^13 (read as the partner of
+    /// the last order in the synthesis' pairs of orders).
+    g: [f64; N_NM + 1],
+    h: [f64; N_NM + 1],
 }
 
 impl Coefficients {
@@ -272,7 +298,7 @@ impl Coefficients {
         }
         let md = model();
         let last = md.epochs.len() - 1;
-        let (mut g, mut h) = ([0.0; N_NM], [0.0; N_NM]);
+        let (mut g, mut h) = ([0.0; N_NM + 1], [0.0; N_NM + 1]);
         if year >= md.epochs[last] {
             let dt = year - md.epochs[last];
             for k in 0..N_NM {
@@ -384,56 +410,187 @@ impl Coefficients {
     }
 
     /// The spherical-harmonic synthesis: (B_r, B_θ, B_φ) [T] and V [T·m]. One pass over the
-    /// degrees n, carrying the rows n−1 and n−2 of the Legendre recursions (module docs).
+    /// degrees n ([`Coefficients::row`]); the rows R_n^m of the Legendre recursions (module docs)
+    /// take turns in three fixed-width buffers, so that row n reads rows n−1 and n−2 in place and
+    /// nothing is copied. Equal to the first, textbook-ordered implementation to ≤ 1e-13 of |B|
+    /// (test `synthesis_equals_the_reference`).
     fn synth(&self, degree: usize, r: f64, ct: f64, st: f64, cp: f64, sp: f64) -> (f64, f64, f64, f64) {
         let md = model();
-        // cos mφ, sin mφ by the angle-addition recurrence.
-        let mut cm = [0.0; MAX_DEGREE + 1];
-        let mut sm = [0.0; MAX_DEGREE + 1];
-        cm[0] = 1.0;
-        for m in 1..=degree {
-            cm[m] = cm[m - 1] * cp - sm[m - 1] * sp;
-            sm[m] = sm[m - 1] * cp + cm[m - 1] * sp;
+        let degree = degree.min(MAX_DEGREE);
+        // cos mφ + i sin mφ = (cos φ + i sin φ)^m as products of complex numbers: z², z³, z⁴ from
+        // z, then z^m = z^(m−4) z⁴, so the longest chain of dependent products is 5 long, not 13
+        // (all orders; unused above `degree`).
+        let mut cs = Trig { c: [0.0; W], s: [0.0; W], mc: [0.0; W], ms: [0.0; W], ct, st };
+        let cmul = |(a, b): (f64, f64), (c, d): (f64, f64)| (a * c - b * d, a * d + b * c);
+        let z1 = (cp, sp);
+        let z2 = cmul(z1, z1);
+        let z4 = cmul(z2, z2);
+        let mut z = [(1.0, 0.0); MAX_DEGREE + 1];
+        (z[1], z[2], z[3], z[4]) = (z1, z2, cmul(z2, z1), z4);
+        for m in 5..=MAX_DEGREE {
+            z[m] = cmul(z[m - 4], z4);
         }
-        // Zonal P_{n−1}^0, P_{n−2}^0, and the rows R_{n−1}^m, R_{n−2}^m (m ≥ 1; index m, zero
-        // where m exceeds the degree).
-        let (mut p1, mut p2) = (1.0, 0.0);
-        let mut r1 = [0.0; MAX_DEGREE + 2];
-        let mut r2 = [0.0; MAX_DEGREE + 2];
+        for m in 0..=MAX_DEGREE {
+            (cs.c[m], cs.s[m]) = z[m];
+            (cs.mc[m], cs.ms[m]) = (M_F64[m] * z[m].0, M_F64[m] * z[m].1);
+        }
         let ar = REF_RADIUS / r;
-        let mut arn = ar * ar; // (a/r)^(n+1), n = 1
-        let (mut b_r, mut b_t, mut b_p, mut v) = (0.0, 0.0, 0.0, 0.0);
+        let mut acc = Sums { arn: ar * ar, ar, b_r: 0.0, b_t: 0.0, b_p: 0.0, v: 0.0 };
+        // Zonal P_{n−1}^0, P_{n−2}^0, and the rows R_n^m (index m − 1) in three buffers in turn:
+        // row n goes into x[n mod 3] and reads rows n − 1 and n − 2 in place.
+        let (mut p1, mut p2) = (1.0, 0.0);
+        let mut x = [[0.0; W]; 3];
         for n in 1..=degree {
-            arn *= ar; // (a/r)^(n+2)
-            let nf = n as f64;
-            let k0 = nm(n, 0);
-            let (ra, rb, dd) = (&md.rec_a[k0..=k0 + n], &md.rec_b[k0..=k0 + n], &md.deriv[k0..=k0 + n]);
-            let (g, h) = (&self.g[k0..=k0 + n], &self.h[k0..=k0 + n]);
-            // Row n of the recursions.
-            let p = ra[0] * ct * p1 - rb[0] * p2;
-            let mut row = [0.0; MAX_DEGREE + 2];
-            for m in 1..n {
-                row[m] = ra[m] * ct * r1[m] - rb[m] * r2[m];
-            }
-            row[n] = if n == 1 { 1.0 } else { md.sectoral[n] * st * r1[n - 1] };
-            // m = 0
-            let mut s_v = g[0] * p;
-            let mut s_t = -g[0] * md.zonal_deriv[n] * st * row[1];
-            let mut s_p = 0.0;
-            for m in 1..=n {
-                let c = g[m] * cm[m] + h[m] * sm[m];
-                s_v += c * st * row[m];
-                s_t += c * (nf * ct * row[m] - dd[m] * r1[m]);
-                s_p += m as f64 * (h[m] * cm[m] - g[m] * sm[m]) * row[m];
-            }
-            b_r += (nf + 1.0) * arn * s_v;
-            b_t -= arn * s_t;
-            b_p -= arn * s_p;
-            v += arn * s_v;
+            let [x0, x1, x2] = &mut x;
+            let (out, r1, r2) = match n % 3 {
+                0 => (x0, &*x2, &*x1),
+                1 => (x1, &*x0, &*x2),
+                _ => (x2, &*x1, &*x0),
+            };
+            let p = self.row(n, md, &cs, (p1, p2), out, (r1, r2), &mut acc);
             (p2, p1) = (p1, p);
-            (r2, r1) = (r1, row);
         }
-        (b_r * NANO, b_t * NANO, b_p * NANO, v * NANO * r)
+        (acc.b_r * NANO, acc.b_t * NANO, acc.b_p * NANO, acc.v * NANO * r)
+    }
+
+    /// Degree n of [`Coefficients::synth`]: P_n^0 (returned) and the row R_n^m (into `row`,
+    /// which held row n − 3 or zeros: the indices of row n are overwritten, those above are still
+    /// 0) from the rows n − 1 and n − 2 (zonal values `p`, rows `r`), and its terms added to
+    /// `acc`. The sums over m ≥ 1 are Σ c R_n^m, Σ c √(n²−m²) R_{n−1}^m and Σ m d R_n^m with
+    /// c = g cos mφ + h sin mφ, d = h cos mφ − g sin mφ, so that
+    /// Σ c dP_n^m/dθ = n cos θ Σ c R_n^m − Σ c √(n²−m²) R_{n−1}^m. They run over the orders in
+    /// aligned pairs (m, m + 1), m odd, two lanes that the compiler maps to one SSE2 register;
+    /// the padding lanes hold zeros (rows and factors), so they add nothing.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn row(
+        &self,
+        n: usize,
+        md: &Model,
+        t: &Trig,
+        (p1, p2): (f64, f64),
+        row: &mut [f64; W],
+        (r1, r2): (&[f64; W], &[f64; W]),
+        acc: &mut Sums,
+    ) -> f64 {
+        let k0 = n * (n + 1) / 2;
+        let nf = n as f64;
+        let (ct, st) = (t.ct, t.st);
+        let p = md.rec_a[k0] * ct * p1 - md.rec_b[k0] * p2;
+        let (ra, rb, dd) = (&md.pad_a[n], &md.pad_b[n], &md.pad_d[n]);
+        let ctv = F2([ct, ct]);
+        // R_N^n = √((2N−1)/(2N)) sin θ R_{n−1}^{n−1} (R_1^1 = 1), at index n − 1.
+        let sect = if n == 1 { 1.0 } else { md.sectoral[n] * st * r1[n - 2] };
+        let (g, h) = (&self.g, &self.h);
+        let (mut s_c, mut s_d, mut s_p) = (F2::ZERO, F2::ZERO, F2::ZERO);
+        let mut r_1 = 0.0; // R_N^1
+        // The pairs j written out, so that the lane tests and the offsets within a row are
+        // constants.
+        macro_rules! pairs {
+            ($($j:literal)*) => {
+                $(
+                    if $j < n.div_ceil(2) {
+                        let i = 2 * $j; // orders m = i + 1, i + 2
+                        // The recursion in n (rec_a, rec_b are 0 from m = n on), the sectoral
+                        // value put into its lane in the register (not stored and read back).
+                        let mut r = F2::at(ra, i) * ctv * F2::at(r1, i) - F2::at(rb, i) * F2::at(r2, i);
+                        if i + 1 == n - 1 {
+                            r.0[1] = sect;
+                        } else if i == n - 1 {
+                            r.0[0] = sect;
+                        }
+                        (row[i], row[i + 1]) = (r.0[0], r.0[1]);
+                        if $j == 0 {
+                            r_1 = r.0[0];
+                        }
+                        let k = k0 + i + 1;
+                        let (gg, hh) = (F2::at(g, k), F2::at(h, k));
+                        let (cm, sm) = (F2::at(&t.c, i + 1), F2::at(&t.s, i + 1));
+                        let c = gg * cm + hh * sm;
+                        // m d = h m cos mφ − g m sin mφ
+                        let md_ = hh * F2::at(&t.mc, i + 1) - gg * F2::at(&t.ms, i + 1);
+                        s_c = s_c + c * r;
+                        s_d = s_d + c * F2::at(dd, i) * F2::at(r1, i);
+                        s_p = s_p + md_ * r;
+                    }
+                )*
+            };
+        }
+        pairs!(0 1 2 3 4 5 6);
+        let s_c = s_c.sum();
+        let g0 = g[k0];
+        let s_v = g0 * p + st * s_c;
+        let s_t = nf * ct * s_c - s_d.sum() - g0 * md.zonal_deriv[n] * st * r_1;
+        acc.arn *= acc.ar; // (a/r)^(n+2)
+        acc.b_r += (nf + 1.0) * acc.arn * s_v;
+        acc.b_t -= acc.arn * s_t;
+        acc.b_p -= acc.arn * s_p.sum();
+        acc.v += acc.arn * s_v;
+        p
+    }
+}
+
+/// cos mφ and sin mφ (index m; zeros above 13), the same times m, and cos θ, sin θ of one
+/// synthesis.
+struct Trig {
+    c: [f64; W],
+    s: [f64; W],
+    /// m cos mφ, m sin mφ.
+    mc: [f64; W],
+    ms: [f64; W],
+    ct: f64,
+    st: f64,
+}
+
+/// Running sums of one synthesis: (a/r)^(n+1) of the last degree done, a/r, and the sums of
+/// B_r, B_θ, B_φ and V [nT, nT·…].
+struct Sums {
+    arn: f64,
+    ar: f64,
+    b_r: f64,
+    b_t: f64,
+    b_p: f64,
+    v: f64,
+}
+
+/// Two f64 lanes, element-wise arithmetic (mapped by the compiler to SSE2 registers).
+#[derive(Clone, Copy)]
+struct F2([f64; 2]);
+
+impl F2 {
+    const ZERO: Self = Self([0.0; 2]);
+    /// Entries i and i + 1 of `a`.
+    #[inline(always)]
+    fn at(a: &[f64], i: usize) -> Self {
+        Self([a[i], a[i + 1]])
+    }
+    #[inline(always)]
+    fn sum(self) -> f64 {
+        self.0[0] + self.0[1]
+    }
+}
+
+impl std::ops::Add for F2 {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        Self([self.0[0] + o.0[0], self.0[1] + o.0[1]])
+    }
+}
+
+impl std::ops::Sub for F2 {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        Self([self.0[0] - o.0[0], self.0[1] - o.0[1]])
+    }
+}
+
+impl std::ops::Mul for F2 {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        Self([self.0[0] * o.0[0], self.0[1] * o.0[1]])
     }
 }
 
@@ -512,6 +669,102 @@ mod tests {
             let s = (1.0 - z * z).sqrt();
             r * Vector3::new(s * phi.cos(), s * phi.sin(), z)
         }
+    }
+
+    /// The synthesis as first written (row arrays copied per degree, one sum per component),
+    /// kept as the reference of the optimised [`Coefficients::synth`]; checked against ppigrf by
+    /// `tests/python/test_igrf.py` before the rewrite.
+    #[allow(clippy::too_many_arguments)]
+    fn synth_reference(
+        coef: &Coefficients,
+        degree: usize,
+        r: f64,
+        ct: f64,
+        st: f64,
+        cp: f64,
+        sp: f64,
+    ) -> (f64, f64, f64, f64) {
+        let md = model();
+        // cos mφ, sin mφ by the angle-addition recurrence.
+        let mut cm = [0.0; MAX_DEGREE + 1];
+        let mut sm = [0.0; MAX_DEGREE + 1];
+        cm[0] = 1.0;
+        for m in 1..=degree {
+            cm[m] = cm[m - 1] * cp - sm[m - 1] * sp;
+            sm[m] = sm[m - 1] * cp + cm[m - 1] * sp;
+        }
+        // Zonal P_{n−1}^0, P_{n−2}^0, and the rows R_{n−1}^m, R_{n−2}^m (m ≥ 1; index m, zero
+        // where m exceeds the degree).
+        let (mut p1, mut p2) = (1.0, 0.0);
+        let mut r1 = [0.0; MAX_DEGREE + 2];
+        let mut r2 = [0.0; MAX_DEGREE + 2];
+        let ar = REF_RADIUS / r;
+        let mut arn = ar * ar; // (a/r)^(n+1), n = 1
+        let (mut b_r, mut b_t, mut b_p, mut v) = (0.0, 0.0, 0.0, 0.0);
+        for n in 1..=degree {
+            arn *= ar; // (a/r)^(n+2)
+            let nf = n as f64;
+            let k0 = nm(n, 0);
+            let (ra, rb, dd) = (&md.rec_a[k0..=k0 + n], &md.rec_b[k0..=k0 + n], &md.deriv[k0..=k0 + n]);
+            let (g, h) = (&coef.g[k0..=k0 + n], &coef.h[k0..=k0 + n]);
+            // Row n of the recursions.
+            let p = ra[0] * ct * p1 - rb[0] * p2;
+            let mut row = [0.0; MAX_DEGREE + 2];
+            for m in 1..n {
+                row[m] = ra[m] * ct * r1[m] - rb[m] * r2[m];
+            }
+            row[n] = if n == 1 { 1.0 } else { md.sectoral[n] * st * r1[n - 1] };
+            // m = 0
+            let mut s_v = g[0] * p;
+            let mut s_t = -g[0] * md.zonal_deriv[n] * st * row[1];
+            let mut s_p = 0.0;
+            for m in 1..=n {
+                let c = g[m] * cm[m] + h[m] * sm[m];
+                s_v += c * st * row[m];
+                s_t += c * (nf * ct * row[m] - dd[m] * r1[m]);
+                s_p += m as f64 * (h[m] * cm[m] - g[m] * sm[m]) * row[m];
+            }
+            b_r += (nf + 1.0) * arn * s_v;
+            b_t -= arn * s_t;
+            b_p -= arn * s_p;
+            v += arn * s_v;
+            (p2, p1) = (p1, p);
+            (r2, r1) = (r1, row);
+        }
+        (b_r * NANO, b_t * NANO, b_p * NANO, v * NANO * r)
+    }
+
+    /// The optimised synthesis equals the reference to ≤ 1e-13 of |B| (and of |V|) at every
+    /// degree, at 300 random points per date, on both poles and a few metres off them.
+    #[test]
+    fn synthesis_equals_the_reference() {
+        let mut rng = Rng(11);
+        let mut pts: Vec<Vector3<f64>> = (0..300).map(|_| rng.position()).collect();
+        pts.extend([
+            Vector3::new(0.0, 0.0, 6.6e6),
+            Vector3::new(0.0, 0.0, -1.2e7),
+            Vector3::new(3.0, -2.0, 7.0e6),
+            Vector3::new(-1.0, 4.0, -8.0e6),
+            Vector3::new(7.0e6, 0.0, 0.0),
+            Vector3::new(0.0, -9.0e6, 1e-3),
+        ]);
+        let mut worst: f64 = 0.0;
+        for year in [1900.0, 1997.5, 2020.0, 2026.0, 2030.0] {
+            let c = Coefficients::at(year).unwrap();
+            for p in &pts {
+                let (r, ct, st, cp, sp) = spherical(p);
+                for degree in 1..=MAX_DEGREE {
+                    let (br, bt, bp, v) = c.synth(degree, r, ct, st, cp, sp);
+                    let (rr, rt, rp, rv) = synth_reference(&c, degree, r, ct, st, cp, sp);
+                    let scale = (rr * rr + rt * rt + rp * rp).sqrt();
+                    let err = ((br - rr).powi(2) + (bt - rt).powi(2) + (bp - rp).powi(2)).sqrt() / scale;
+                    let err_v = (v - rv).abs() / rv.abs();
+                    worst = worst.max(err).max(err_v);
+                    assert!(err <= 1e-13 && err_v <= 1e-13, "{year} N={degree} at {p}: {err:e}, V {err_v:e}");
+                }
+            }
+        }
+        eprintln!("worst relative difference {worst:e}");
     }
 
     #[test]
