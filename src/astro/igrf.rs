@@ -418,8 +418,8 @@ impl Coefficients {
         let md = model();
         let degree = degree.min(MAX_DEGREE);
         // cos mφ + i sin mφ = (cos φ + i sin φ)^m as products of complex numbers: z², z³, z⁴ from
-        // z, then z^m = z^(m−4) z⁴, so the longest chain of dependent products is 5 long, not 13
-        // (all orders; unused above `degree`).
+        // z, then z^m = z^(m−4) z⁴, so the longest chain of dependent products is 5 long, not 13;
+        // up to `degree` (0 above, read only as partners of padding lanes).
         let mut cs = Trig { c: [0.0; W], s: [0.0; W], mc: [0.0; W], ms: [0.0; W], ct, st };
         let cmul = |(a, b): (f64, f64), (c, d): (f64, f64)| (a * c - b * d, a * d + b * c);
         let z1 = (cp, sp);
@@ -427,10 +427,10 @@ impl Coefficients {
         let z4 = cmul(z2, z2);
         let mut z = [(1.0, 0.0); MAX_DEGREE + 1];
         (z[1], z[2], z[3], z[4]) = (z1, z2, cmul(z2, z1), z4);
-        for m in 5..=MAX_DEGREE {
+        for m in 5..=degree {
             z[m] = cmul(z[m - 4], z4);
         }
-        for m in 0..=MAX_DEGREE {
+        for m in 0..=degree {
             (cs.c[m], cs.s[m]) = z[m];
             (cs.mc[m], cs.ms[m]) = (M_F64[m] * z[m].0, M_F64[m] * z[m].1);
         }
