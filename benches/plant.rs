@@ -59,11 +59,13 @@ fn main() {
     let dipole = PlantParams::default();
     let igrf = PlantParams { field_model: 1, igrf_degree: 13, start_epoch_jd: 2_461_041.5, ..dipole };
     let igrf1 = PlantParams { igrf_degree: 1, ..igrf };
-    let (t_dip, t_igrf, t_igrf1) = (one(&dipole), one(&igrf), one(&igrf1));
+    let cached = PlantParams { igrf_midpoint_reuse: true, ..igrf };
+    let (t_dip, t_igrf, t_igrf1, t_cached) = (one(&dipole), one(&igrf), one(&igrf1), one(&cached));
     println!(
-        "RK4 0.1 s, one orbit ({:.0} steps): dipole {t_dip:.3} s, IGRF-14 degree 13 {t_igrf:.3} s ({:.2} x), degree 1 {t_igrf1:.3} s ({:.2} x) (best of 3)",
+        "RK4 0.1 s, one orbit ({:.0} steps): dipole {t_dip:.3} s, IGRF-14 degree 13 {t_igrf:.3} s ({:.2} x), degree 1 {t_igrf1:.3} s ({:.2} x), degree 13 with igrf_midpoint_reuse {t_cached:.3} s ({:.2} x) (best of 3)",
         t_orbit / 0.1,
         t_igrf / t_dip,
-        t_igrf1 / t_dip
+        t_igrf1 / t_dip,
+        t_cached / t_dip
     );
 }

@@ -224,3 +224,52 @@ fn dipole_derivative_is_bit_identical_to_the_dipole_model() {
         }
     }
 }
+
+/// The cached evaluation (`igrf_midpoint_reuse`): over an orbit of RK4 at 0.1 s with IGRF-14
+/// degree 13 and 3e-3 C/kg (the papers' largest charge), the field RK4's second midpoint stage
+/// takes from the first differs from the field at its own point by less than 1e-6 of |B|
+/// (checked at every step against a direct evaluation), and the two plants end the orbit close.
+#[test]
+fn igrf_midpoint_reuse_keeps_the_field_error_below_1e_6() {
+    use lorentz_formation::plant::integrator::rk4_step;
+    let exact = PlantParams { field_model: 1, start_epoch_jd: JD_2026, ..PlantParams::default() };
+    let cached = PlantParams { igrf_midpoint_reuse: true, ..exact };
+    let q_m = 3e-3;
+    let plant = exact.build(0.0).unwrap();
+    let forces = plant.forces;
+    let (mut x, h) = (plant.x, 0.1);
+    let n = (kepler::period(exact.gravity.mu, exact.chief.a) / h).round() as usize;
+    let deputy = |x: &State| x.fixed_rows::<3>(0) + x.fixed_rows::<3>(6);
+    let mut worst = 0.0f64;
+    for k in 0..n {
+        let t = k as f64 * h;
+        let k1 = forces.derivative(t, q_m, &x);
+        let x2 = x + k1 * (0.5 * h);
+        let k2 = forces.derivative(t + 0.5 * h, q_m, &x2);
+        let x3 = x + k2 * (0.5 * h);
+        let (b2, b3) =
+            (forces.field.field(t + 0.5 * h, &deputy(&x2)), forces.field.field(t + 0.5 * h, &deputy(&x3)));
+        worst = worst.max((b2 - b3).norm() / b3.norm());
+        x = rk4_step(&forces, q_m, t, &x, h);
+    }
+    let gap = position_gap(&propagate(&exact, q_m, 1.0), &propagate(&cached, q_m, 1.0));
+    eprintln!(
+        "midpoint reuse: worst relative field error {worst:.2e}, positions {gap:.2e} m apart after an orbit"
+    );
+    assert!(worst < 1e-6, "relative field error {worst:e}");
+    assert!(worst > 0.0, "the two midpoint points coincide: the check is moot");
+    assert!(gap < 1e-3, "cached and direct plants {gap} m apart after an orbit");
+    // It caches IGRF between RK4 stages only.
+    for params in [
+        &[("igrf_midpoint_reuse", 1.0)][..],
+        &[
+            ("igrf_midpoint_reuse", 1.0),
+            ("field_model", 1.0),
+            ("start_epoch_jd", JD_2026),
+            ("integrator", 1.0),
+        ][..],
+    ] {
+        let e = plant_error(params).expect("refused");
+        assert!(e.contains("igrf_midpoint_reuse") && e.contains("does not apply"), "{e}");
+    }
+}

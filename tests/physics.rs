@@ -14,7 +14,13 @@ use nalgebra::{Rotation3, Vector3};
 use std::f64::consts::PI;
 
 fn forces(j2: bool, lorentz: bool) -> Forces {
-    Forces { gravity: GravityParams::default(), field: DipoleParams::default().into(), j2, lorentz }
+    Forces {
+        gravity: GravityParams::default(),
+        field: DipoleParams::default().into(),
+        j2,
+        lorentz,
+        reuse_midpoint_field: false,
+    }
 }
 
 fn elements(a: f64, e: f64, i: f64) -> Elements {

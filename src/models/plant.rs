@@ -44,6 +44,8 @@ pub struct PlantParams {
     pub field_model: i64,
     /// IGRF truncation degree (1..=13).
     pub igrf_degree: i64,
+    /// RK4's second midpoint stage reuses the first's IGRF field (a cached evaluation).
+    pub igrf_midpoint_reuse: bool,
     /// Julian date (UTC) of t = 0; 0 = no absolute epoch.
     pub start_epoch_jd: f64,
     /// The chief_* elements are Brouwer mean elements (converted to osculating at initialization).
@@ -78,6 +80,7 @@ impl Default for PlantParams {
             field: DipoleParams::default(),
             field_model: 0,
             igrf_degree: igrf::MAX_DEGREE as i64,
+            igrf_midpoint_reuse: false,
             start_epoch_jd: 0.0,
             chief_mean: false,
             j2: true,
@@ -93,6 +96,12 @@ impl Default for PlantParams {
 impl PlantParams {
     /// Validates every parameter; the error names the variable.
     pub fn validate(&self) -> Result<(), String> {
+        if self.igrf_midpoint_reuse && !(self.field_model == 1 && self.integrator == 0) {
+            return Err(format!(
+                "igrf_midpoint_reuse = true does not apply with field_model = {}, integrator = {}: it caches the IGRF-14 field (field_model = 1) between RK4's midpoint stages (integrator = 0)",
+                self.field_model, self.integrator
+            ));
+        }
         let g = &self.gravity;
         g.validate().map_err(|e| super::named(&e))?;
         self.field.validate().map_err(|e| super::named(&e))?;
@@ -180,7 +189,13 @@ impl PlantParams {
     /// selection is the error of [`Self::geomagnetic_field`]).
     pub fn forces(&self) -> Result<Forces, String> {
         let field = self.geomagnetic_field()?;
-        Ok(Forces { gravity: self.gravity, field, j2: self.j2, lorentz: self.lorentz })
+        Ok(Forces {
+            gravity: self.gravity,
+            field,
+            j2: self.j2,
+            lorentz: self.lorentz,
+            reuse_midpoint_field: self.igrf_midpoint_reuse,
+        })
     }
 
     /// The integrator these parameters describe.
@@ -329,6 +344,7 @@ fn table() -> Vec<Variable<PlantModel>> {
         .boolean("enable_lorentz", "Include the Lorentz force on the charged deputy", Parameter, |m| m.p.lorentz as i64, Some(|m, v| m.p.lorentz = v != 0))
         .integer("field_model", "Geomagnetic field of the Lorentz force (eq. 9a) and of B_*: 0 = tilted dipole co-rotating with the Earth (B0, R_B, dipole_coelevation, dipole_longitude; the papers' model), 1 = IGRF-14 of IAGA V-MOD (degree igrf_degree, coefficients of the decimal year at start_epoch_jd, which it needs)", Parameter, Some(0), Some(1), |m| m.p.field_model, Some(|m, v| m.p.field_model = v))
         .integer("igrf_degree", "Truncation degree N of IGRF-14 (field_model = 1): 1..=13, 13 = the full main field, 1 = the centred dipole (g10, g11, h11) of the epoch", Parameter, Some(1), Some(13), |m| m.p.igrf_degree, Some(|m, v| m.p.igrf_degree = v))
+        .boolean("igrf_midpoint_reuse", "Cached IGRF-14 evaluation (field_model = 1, integrator = 0): RK4's second midpoint stage takes the field of its first, the two points a h^2/4 (about 2 cm at 0.1 s) apart; relative field error below 1e-8, a quarter fewer field evaluations", Parameter, |m| m.p.igrf_midpoint_reuse as i64, Some(|m, v| m.p.igrf_midpoint_reuse = v != 0))
         .integer("integrator", "Integration method: 0 = fixed-step RK4 (step rk4_step), 1 = adaptive DOP853 (rel_tol, abs_tol)", Parameter, Some(0), Some(1), |m| m.p.integrator, Some(|m, v| m.p.integrator = v))
         .real_param("rk4_step", "s", "Maximum RK4 step; each communication step is cut into equal substeps no longer than this", None, None, |m, _| m.p.rk4_step, |m, _, v| m.p.rk4_step = v)
         .real_param("rel_tol", "1", "DOP853 relative tolerance", None, None, |m, _| m.p.rel_tol, |m, _, v| m.p.rel_tol = v)

@@ -133,6 +133,9 @@ pub struct Forces {
     pub j2: bool,
     /// Include the Lorentz force on the deputy.
     pub lorentz: bool,
+    /// RK4's second midpoint stage takes the field of its first (a cached evaluation for the
+    /// costly IGRF: the two points are a h²/4, about 2 cm at h = 0.1 s, apart).
+    pub reuse_midpoint_field: bool,
 }
 
 impl Default for Forces {
@@ -142,6 +145,7 @@ impl Default for Forces {
             field: DipoleParams::default().into(),
             j2: true,
             lorentz: true,
+            reuse_midpoint_field: false,
         }
     }
 }
@@ -187,9 +191,33 @@ impl Forces {
         if !self.lorentz || q_m == 0.0 {
             return Vector3::zeros();
         }
-        let b = self.field.field_at(o, r_d);
+        self.lorentz_in(q_m, &self.field.field_at(o, r_d), r_d, v_d)
+    }
+
+    /// Eq. 9a in the field b at the deputy.
+    fn lorentz_in(&self, q_m: f64, b: &Vector3<f64>, r_d: &Vector3<f64>, v_d: &Vector3<f64>) -> Vector3<f64> {
         let v_rel = lorentz::relative_velocity(&self.field.omega_vec(), r_d, v_d);
-        lorentz::acceleration(q_m, &v_rel, &b)
+        lorentz::acceleration(q_m, &v_rel, b)
+    }
+
+    /// As [`Forces::derivative_at`], with the field at the deputy given (`Some`) or evaluated
+    /// and returned, for RK4's midpoint reuse ([`Forces::reuse_midpoint_field`]).
+    pub fn derivative_in_field(
+        &self,
+        o: &Orientation,
+        q_m: f64,
+        x: &State,
+        b: Option<Vector3<f64>>,
+    ) -> (State, Vector3<f64>) {
+        let (r_c, v_c, rho, rho_dot) = split(x);
+        let r_d = r_c + rho;
+        let v_d = v_c + rho_dot;
+        let b = b.unwrap_or_else(|| self.field.field_at(o, &r_d));
+        let a_c = self.gravity(&r_c);
+        let f =
+            if !self.lorentz || q_m == 0.0 { Vector3::zeros() } else { self.lorentz_in(q_m, &b, &r_d, &v_d) };
+        let a_rel = self.gravity(&r_d) - a_c + f;
+        (join(&v_c, &a_c, &rho_dot, &a_rel), b)
     }
 
     /// Time derivative of the state (eq. 6a and eq. 7 with f_ct from eq. 9a), q̂ held constant.

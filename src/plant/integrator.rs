@@ -34,8 +34,13 @@ impl Default for Integrator {
 pub fn rk4_step(forces: &Forces, q_m: f64, t: f64, x: &State, h: f64) -> State {
     let mid = forces.field.orientation(t + 0.5 * h);
     let k1 = forces.derivative(t, q_m, x);
-    let k2 = forces.derivative_at(&mid, q_m, &(x + k1 * (0.5 * h)));
-    let k3 = forces.derivative_at(&mid, q_m, &(x + k2 * (0.5 * h)));
+    let (k2, k3) = if forces.reuse_midpoint_field {
+        let (k2, b) = forces.derivative_in_field(&mid, q_m, &(x + k1 * (0.5 * h)), None);
+        (k2, forces.derivative_in_field(&mid, q_m, &(x + k2 * (0.5 * h)), Some(b)).0)
+    } else {
+        let k2 = forces.derivative_at(&mid, q_m, &(x + k1 * (0.5 * h)));
+        (k2, forces.derivative_at(&mid, q_m, &(x + k2 * (0.5 * h))))
+    };
     let k4 = forces.derivative(t + h, q_m, &(x + k3 * h));
     x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
 }

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FormationPlant" guid="{c9dcf9dd-d73e-1dfd-409a-71f4be8cc03a}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" author="The lorentz_formation contributors" version="0.1.0" copyright="Copyright (c) 2026 The lorentz_formation contributors" license="MIT OR Apache-2.0" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="2">
+<fmiModelDescription fmiVersion="2.0" modelName="FormationPlant" guid="{6962fe22-e404-b39e-17e9-924973fd6a27}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" author="The lorentz_formation contributors" version="0.1.0" copyright="Copyright (c) 2026 The lorentz_formation contributors" license="MIT OR Apache-2.0" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="2">
   <ModelExchange modelIdentifier="FormationPlant" completedIntegratorStepNotNeeded="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"/>
   <CoSimulation modelIdentifier="FormationPlant" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"/>
   <UnitDefinitions>
@@ -106,294 +106,297 @@
     <ScalarVariable name="igrf_degree" valueReference="26" description="Truncation degree N of IGRF-14 (field_model = 1): 1..=13, 13 = the full main field, 1 = the centred dipole (g10, g11, h11) of the epoch" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="13" start="13"/>
     </ScalarVariable>
-    <ScalarVariable name="integrator" valueReference="27" description="Integration method: 0 = fixed-step RK4 (step rk4_step), 1 = adaptive DOP853 (rel_tol, abs_tol)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="igrf_midpoint_reuse" valueReference="27" description="Cached IGRF-14 evaluation (field_model = 1, integrator = 0): RK4's second midpoint stage takes the field of its first, the two points a h^2/4 (about 2 cm at 0.1 s) apart; relative field error below 1e-8, a quarter fewer field evaluations" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="integrator" valueReference="28" description="Integration method: 0 = fixed-step RK4 (step rk4_step), 1 = adaptive DOP853 (rel_tol, abs_tol)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="rk4_step" valueReference="28" description="Maximum RK4 step; each communication step is cut into equal substeps no longer than this" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="rk4_step" valueReference="29" description="Maximum RK4 step; each communication step is cut into equal substeps no longer than this" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="rel_tol" valueReference="29" description="DOP853 relative tolerance" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="rel_tol" valueReference="30" description="DOP853 relative tolerance" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="1e-12"/>
     </ScalarVariable>
-    <ScalarVariable name="abs_tol" valueReference="30" description="DOP853 absolute tolerance (applies to m and m/s state components)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="abs_tol" valueReference="31" description="DOP853 absolute tolerance (applies to m and m/s state components)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="1e-6"/>
     </ScalarVariable>
-    <ScalarVariable name="q_m" valueReference="31" description="Deputy specific charge q/m, held constant over the communication step" causality="input" variability="continuous">
+    <ScalarVariable name="q_m" valueReference="32" description="Deputy specific charge q/m, held constant over the communication step" causality="input" variability="continuous">
       <Real unit="C/kg" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_x" valueReference="32" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), x component" causality="input" variability="discrete">
+    <ScalarVariable name="dv_x" valueReference="33" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), x component" causality="input" variability="discrete">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_y" valueReference="33" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), y component" causality="input" variability="discrete">
+    <ScalarVariable name="dv_y" valueReference="34" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), y component" causality="input" variability="discrete">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_z" valueReference="34" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), z component" causality="input" variability="discrete">
+    <ScalarVariable name="dv_z" valueReference="35" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), z component" causality="input" variability="discrete">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="impulse_count" valueReference="35" description="Impulse counter: when it differs from its value at the last applied impulse (0 before the first), dv is applied once, at the start of the next step (co-simulation) or in event mode (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates)" causality="input" variability="discrete">
+    <ScalarVariable name="impulse_count" valueReference="36" description="Impulse counter: when it differs from its value at the last applied impulse (0 before the first), dv is applied once, at the start of the next step (co-simulation) or in event mode (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates)" causality="input" variability="discrete">
       <Integer start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_x" valueReference="36" description="Deputy position relative to the chief, Hill frame (eq. 5a), x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_x" valueReference="37" description="Deputy position relative to the chief, Hill frame (eq. 5a), x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_y" valueReference="37" description="Deputy position relative to the chief, Hill frame (eq. 5a), y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_y" valueReference="38" description="Deputy position relative to the chief, Hill frame (eq. 5a), y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_z" valueReference="38" description="Deputy position relative to the chief, Hill frame (eq. 5a), z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_z" valueReference="39" description="Deputy position relative to the chief, Hill frame (eq. 5a), z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_x" valueReference="39" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_x" valueReference="40" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_y" valueReference="40" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_y" valueReference="41" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_z" valueReference="41" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_z" valueReference="42" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="r_c_x" valueReference="42" description="Chief position, ECI (continuous state), x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_c_x" valueReference="43" description="Chief position, ECI (continuous state), x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m" nominal="7000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="r_c_y" valueReference="43" description="Chief position, ECI (continuous state), y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_c_y" valueReference="44" description="Chief position, ECI (continuous state), y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m" nominal="7000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="r_c_z" valueReference="44" description="Chief position, ECI (continuous state), z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_c_z" valueReference="45" description="Chief position, ECI (continuous state), z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m" nominal="7000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="v_c_x" valueReference="45" description="Chief velocity, ECI (continuous state), x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_c_x" valueReference="46" description="Chief velocity, ECI (continuous state), x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="7500.0"/>
     </ScalarVariable>
-    <ScalarVariable name="v_c_y" valueReference="46" description="Chief velocity, ECI (continuous state), y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_c_y" valueReference="47" description="Chief velocity, ECI (continuous state), y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="7500.0"/>
     </ScalarVariable>
-    <ScalarVariable name="v_c_z" valueReference="47" description="Chief velocity, ECI (continuous state), z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_c_z" valueReference="48" description="Chief velocity, ECI (continuous state), z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="7500.0"/>
     </ScalarVariable>
-    <ScalarVariable name="r_d_x" valueReference="48" description="Deputy position, ECI, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_d_x" valueReference="49" description="Deputy position, ECI, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="r_d_y" valueReference="49" description="Deputy position, ECI, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_d_y" valueReference="50" description="Deputy position, ECI, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="r_d_z" valueReference="50" description="Deputy position, ECI, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_d_z" valueReference="51" description="Deputy position, ECI, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="v_d_x" valueReference="51" description="Deputy velocity, ECI, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_d_x" valueReference="52" description="Deputy velocity, ECI, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="v_d_y" valueReference="52" description="Deputy velocity, ECI, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_d_y" valueReference="53" description="Deputy velocity, ECI, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="v_d_z" valueReference="53" description="Deputy velocity, ECI, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_d_z" valueReference="54" description="Deputy velocity, ECI, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="chief_osc_a" valueReference="54" description="Chief osculating semimajor axis" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="chief_osc_a" valueReference="55" description="Chief osculating semimajor axis" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="chief_osc_e" valueReference="55" description="Chief osculating eccentricity" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="chief_osc_e" valueReference="56" description="Chief osculating eccentricity" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <ScalarVariable name="chief_osc_i" valueReference="56" description="Chief osculating inclination" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="chief_osc_i" valueReference="57" description="Chief osculating inclination" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="chief_osc_raan" valueReference="57" description="Chief osculating right ascension of the ascending node (0 for an equatorial orbit)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="chief_osc_raan" valueReference="58" description="Chief osculating right ascension of the ascending node (0 for an equatorial orbit)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="chief_osc_argp" valueReference="58" description="Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="chief_osc_argp" valueReference="59" description="Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="chief_true_anomaly" valueReference="59" description="Chief osculating true anomaly" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="chief_true_anomaly" valueReference="60" description="Chief osculating true anomaly" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="B_x" valueReference="60" description="Geomagnetic field at the deputy, ECI (the model of field_model), x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="B_x" valueReference="61" description="Geomagnetic field at the deputy, ECI (the model of field_model), x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="T"/>
     </ScalarVariable>
-    <ScalarVariable name="B_y" valueReference="61" description="Geomagnetic field at the deputy, ECI (the model of field_model), y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="B_y" valueReference="62" description="Geomagnetic field at the deputy, ECI (the model of field_model), y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="T"/>
     </ScalarVariable>
-    <ScalarVariable name="B_z" valueReference="62" description="Geomagnetic field at the deputy, ECI (the model of field_model), z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="B_z" valueReference="63" description="Geomagnetic field at the deputy, ECI (the model of field_model), z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="T"/>
     </ScalarVariable>
-    <ScalarVariable name="f_L_x" valueReference="63" description="Lorentz acceleration on the deputy for the current q_m, ECI, x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="f_L_x" valueReference="64" description="Lorentz acceleration on the deputy for the current q_m, ECI, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="f_L_y" valueReference="64" description="Lorentz acceleration on the deputy for the current q_m, ECI, y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="f_L_y" valueReference="65" description="Lorentz acceleration on the deputy for the current q_m, ECI, y component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="f_L_z" valueReference="65" description="Lorentz acceleration on the deputy for the current q_m, ECI, z component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="f_L_z" valueReference="66" description="Lorentz acceleration on the deputy for the current q_m, ECI, z component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="dv_total" valueReference="66" description="Sum of the magnitudes of the impulses applied so far" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="dv_total" valueReference="67" description="Sum of the magnitudes of the impulses applied so far" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="impulses_applied" valueReference="67" description="Number of impulses applied so far" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="impulses_applied" valueReference="68" description="Number of impulses applied so far" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <ScalarVariable name="altitude_chief" valueReference="68" description="Chief distance above the sphere of radius R_e, |r_c| - R_e (event indicator: impact at 0)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="altitude_chief" valueReference="69" description="Chief distance above the sphere of radius R_e, |r_c| - R_e (event indicator: impact at 0)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="altitude_deputy" valueReference="69" description="Deputy distance above the sphere of radius R_e, |r_d| - R_e (event indicator: impact at 0)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="altitude_deputy" valueReference="70" description="Deputy distance above the sphere of radius R_e, |r_d| - R_e (event indicator: impact at 0)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_eci_x" valueReference="70" description="Deputy position relative to the chief, ECI (continuous state, eq. 7), x component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_eci_x" valueReference="71" description="Deputy position relative to the chief, ECI (continuous state, eq. 7), x component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="1000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_eci_y" valueReference="71" description="Deputy position relative to the chief, ECI (continuous state, eq. 7), y component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_eci_y" valueReference="72" description="Deputy position relative to the chief, ECI (continuous state, eq. 7), y component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="1000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rho_eci_z" valueReference="72" description="Deputy position relative to the chief, ECI (continuous state, eq. 7), z component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="rho_eci_z" valueReference="73" description="Deputy position relative to the chief, ECI (continuous state, eq. 7), z component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="1000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_eci_x" valueReference="73" description="Deputy velocity relative to the chief, ECI (continuous state), x component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_eci_x" valueReference="74" description="Deputy velocity relative to the chief, ECI (continuous state), x component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_eci_y" valueReference="74" description="Deputy velocity relative to the chief, ECI (continuous state), y component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_eci_y" valueReference="75" description="Deputy velocity relative to the chief, ECI (continuous state), y component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rhodot_eci_z" valueReference="75" description="Deputy velocity relative to the chief, ECI (continuous state), z component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="rhodot_eci_z" valueReference="76" description="Deputy velocity relative to the chief, ECI (continuous state), z component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="der(r_c)_x" valueReference="76" description="Time derivative of r_c (eq. 6a), x component" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="43"/>
-    </ScalarVariable>
-    <ScalarVariable name="der(r_c)_y" valueReference="77" description="Time derivative of r_c (eq. 6a), y component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(r_c)_x" valueReference="77" description="Time derivative of r_c (eq. 6a), x component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="44"/>
     </ScalarVariable>
-    <ScalarVariable name="der(r_c)_z" valueReference="78" description="Time derivative of r_c (eq. 6a), z component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(r_c)_y" valueReference="78" description="Time derivative of r_c (eq. 6a), y component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="45"/>
     </ScalarVariable>
-    <ScalarVariable name="der(v_c)_x" valueReference="79" description="Time derivative of v_c: gravity with J2 (eq. 6a, 8), x component" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="46"/>
+    <ScalarVariable name="der(r_c)_z" valueReference="79" description="Time derivative of r_c (eq. 6a), z component" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="46"/>
     </ScalarVariable>
-    <ScalarVariable name="der(v_c)_y" valueReference="80" description="Time derivative of v_c: gravity with J2 (eq. 6a, 8), y component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(v_c)_x" valueReference="80" description="Time derivative of v_c: gravity with J2 (eq. 6a, 8), x component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="47"/>
     </ScalarVariable>
-    <ScalarVariable name="der(v_c)_z" valueReference="81" description="Time derivative of v_c: gravity with J2 (eq. 6a, 8), z component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(v_c)_y" valueReference="81" description="Time derivative of v_c: gravity with J2 (eq. 6a, 8), y component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="48"/>
     </ScalarVariable>
-    <ScalarVariable name="der(rho_eci)_x" valueReference="82" description="Time derivative of rho_eci (eq. 7), x component" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="71"/>
+    <ScalarVariable name="der(v_c)_z" valueReference="82" description="Time derivative of v_c: gravity with J2 (eq. 6a, 8), z component" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="49"/>
     </ScalarVariable>
-    <ScalarVariable name="der(rho_eci)_y" valueReference="83" description="Time derivative of rho_eci (eq. 7), y component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(rho_eci)_x" valueReference="83" description="Time derivative of rho_eci (eq. 7), x component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="72"/>
     </ScalarVariable>
-    <ScalarVariable name="der(rho_eci)_z" valueReference="84" description="Time derivative of rho_eci (eq. 7), z component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(rho_eci)_y" valueReference="84" description="Time derivative of rho_eci (eq. 7), y component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="73"/>
     </ScalarVariable>
-    <ScalarVariable name="der(rhodot_eci)_x" valueReference="85" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), x component" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="74"/>
+    <ScalarVariable name="der(rho_eci)_z" valueReference="85" description="Time derivative of rho_eci (eq. 7), z component" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="74"/>
     </ScalarVariable>
-    <ScalarVariable name="der(rhodot_eci)_y" valueReference="86" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), y component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(rhodot_eci)_x" valueReference="86" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), x component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="75"/>
     </ScalarVariable>
-    <ScalarVariable name="der(rhodot_eci)_z" valueReference="87" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), z component" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(rhodot_eci)_y" valueReference="87" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), y component" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="76"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(rhodot_eci)_z" valueReference="88" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), z component" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="77"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="37" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="38" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="39" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="40" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="41" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="42" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="43" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="44" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="45" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="46" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="47" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="48" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="49" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="50" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="51" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="52" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="53" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="54" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="55" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="56" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="57" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="58" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="59" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="60" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="61" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="62" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="63" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="64" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="65" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="66" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="67" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="68" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="69" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="70" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+      <Unknown index="38" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="39" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="40" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="41" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="42" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="43" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="44" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="45" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="46" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="47" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="48" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="49" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="50" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="51" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="52" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="53" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="54" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="55" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="56" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="57" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="58" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="59" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="60" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="61" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="62" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="63" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="64" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="65" dependencies="33 44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="66" dependencies="33 44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="67" dependencies="33 44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="68" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="69" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="70" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="71" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="77" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="78" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="79" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="80" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="81" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="82" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="83" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="84" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="85" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="86" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="87" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
-      <Unknown index="88" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
+      <Unknown index="78" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="79" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="80" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="81" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="82" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="83" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="84" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="85" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="86" dependencies="44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="87" dependencies="33 44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="88" dependencies="33 44 45 46 47 48 49 72 73 74 75 76 77"/>
+      <Unknown index="89" dependencies="33 44 45 46 47 48 49 72 73 74 75 76 77"/>
     </Derivatives>
     <InitialUnknowns>
-      <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="39" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="40" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="42" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="43" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="44" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="45" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="46" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="47" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="48" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="49" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="50" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="51" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="52" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="53" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="54" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="55" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="56" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="57" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="58" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="59" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="60" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="61" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="62" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="63" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="39" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="40" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="42" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="43" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="44" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="45" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="46" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="47" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="48" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="49" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="50" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="51" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="52" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="53" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="54" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="55" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="56" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="57" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="58" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="59" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="60" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="61" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="62" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="63" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
       <Unknown index="64" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
-      <Unknown index="65" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
-      <Unknown index="66" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
-      <Unknown index="67" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="68" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="69" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="70" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="71" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="72" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="73" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="74" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="75" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="76" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="77" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="78" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="79" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="80" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="81" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="82" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="83" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="84" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-      <Unknown index="85" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="65" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33"/>
+      <Unknown index="66" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33"/>
+      <Unknown index="67" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33"/>
+      <Unknown index="68" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="69" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="70" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="71" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="72" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="73" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="74" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="75" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="76" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="77" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="78" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="79" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="80" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="81" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="82" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="83" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="84" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="85" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
       <Unknown index="86" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
-      <Unknown index="87" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
-      <Unknown index="88" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="87" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33"/>
+      <Unknown index="88" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33"/>
+      <Unknown index="89" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="FormationPlant" instantiationToken="{c9dcf9dd-d73e-1dfd-409a-71f4be8cc03a}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" author="The lorentz_formation contributors" version="0.1.0" copyright="Copyright (c) 2026 The lorentz_formation contributors" license="MIT OR Apache-2.0" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="FormationPlant" instantiationToken="{6962fe22-e404-b39e-17e9-924973fd6a27}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" author="The lorentz_formation contributors" version="0.1.0" copyright="Copyright (c) 2026 The lorentz_formation contributors" license="MIT OR Apache-2.0" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat">
   <ModelExchange modelIdentifier="FormationPlant" needsCompletedIntegratorStep="false" canGetAndSetFMUState="true" canSerializeFMUState="true"/>
   <CoSimulation modelIdentifier="FormationPlant" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="true" canSerializeFMUState="true" hasEventMode="true" mightReturnEarlyFromDoStep="true"/>
   <UnitDefinitions>
@@ -25,7 +25,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="5944.0" stepSize="1.0"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="88" description="Simulation time" causality="independent" variability="continuous" unit="s"/>
+    <Float64 name="time" valueReference="89" description="Simulation time" causality="independent" variability="continuous" unit="s"/>
     <Float64 name="chief_a" valueReference="0" description="Chief initial semimajor axis" causality="parameter" variability="fixed" initial="exact" unit="m" start="7092000.0"/>
     <Float64 name="chief_e" valueReference="1" description="Chief initial eccentricity (0 &lt;= e &lt; 1)" causality="parameter" variability="fixed" initial="exact" unit="1" min="0.0" max="0.9999999999999999" start="0.1"/>
     <Float64 name="chief_i" valueReference="2" description="Chief initial inclination" causality="parameter" variability="fixed" initial="exact" unit="rad" displayUnit="deg" min="0.0" max="3.141592653589793" start="0.0"/>
@@ -53,168 +53,169 @@
     <Boolean name="enable_lorentz" valueReference="24" description="Include the Lorentz force on the charged deputy" causality="parameter" variability="fixed" initial="exact" start="true"/>
     <Int64 name="field_model" valueReference="25" description="Geomagnetic field of the Lorentz force (eq. 9a) and of B_*: 0 = tilted dipole co-rotating with the Earth (B0, R_B, dipole_coelevation, dipole_longitude; the papers' model), 1 = IGRF-14 of IAGA V-MOD (degree igrf_degree, coefficients of the decimal year at start_epoch_jd, which it needs)" causality="parameter" variability="fixed" initial="exact" min="0" max="1" start="0"/>
     <Int64 name="igrf_degree" valueReference="26" description="Truncation degree N of IGRF-14 (field_model = 1): 1..=13, 13 = the full main field, 1 = the centred dipole (g10, g11, h11) of the epoch" causality="parameter" variability="fixed" initial="exact" min="1" max="13" start="13"/>
-    <Int64 name="integrator" valueReference="27" description="Integration method: 0 = fixed-step RK4 (step rk4_step), 1 = adaptive DOP853 (rel_tol, abs_tol)" causality="parameter" variability="fixed" initial="exact" min="0" max="1" start="0"/>
-    <Float64 name="rk4_step" valueReference="28" description="Maximum RK4 step; each communication step is cut into equal substeps no longer than this" causality="parameter" variability="fixed" initial="exact" unit="s" start="0.1"/>
-    <Float64 name="rel_tol" valueReference="29" description="DOP853 relative tolerance" causality="parameter" variability="fixed" initial="exact" unit="1" start="1e-12"/>
-    <Float64 name="abs_tol" valueReference="30" description="DOP853 absolute tolerance (applies to m and m/s state components)" causality="parameter" variability="fixed" initial="exact" unit="1" start="1e-6"/>
-    <Float64 name="q_m" valueReference="31" description="Deputy specific charge q/m, held constant over the communication step" causality="input" variability="continuous" unit="C/kg" start="0.0"/>
-    <Float64 name="dv_x" valueReference="32" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), x component" causality="input" variability="discrete" unit="m/s" start="0.0"/>
-    <Float64 name="dv_y" valueReference="33" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), y component" causality="input" variability="discrete" unit="m/s" start="0.0"/>
-    <Float64 name="dv_z" valueReference="34" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), z component" causality="input" variability="discrete" unit="m/s" start="0.0"/>
-    <Int64 name="impulse_count" valueReference="35" description="Impulse counter: when it differs from its value at the last applied impulse (0 before the first), dv is applied once, at the start of the next step (co-simulation) or in event mode (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates)" causality="input" variability="discrete" start="0"/>
-    <Float64 name="rho_x" valueReference="36" description="Deputy position relative to the chief, Hill frame (eq. 5a), x component" causality="output" variability="continuous" initial="calculated" unit="m"/>
-    <Float64 name="rho_y" valueReference="37" description="Deputy position relative to the chief, Hill frame (eq. 5a), y component" causality="output" variability="continuous" initial="calculated" unit="m"/>
-    <Float64 name="rho_z" valueReference="38" description="Deputy position relative to the chief, Hill frame (eq. 5a), z component" causality="output" variability="continuous" initial="calculated" unit="m"/>
-    <Float64 name="rhodot_x" valueReference="39" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), x component" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
-    <Float64 name="rhodot_y" valueReference="40" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), y component" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
-    <Float64 name="rhodot_z" valueReference="41" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), z component" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
-    <Float64 name="r_c_x" valueReference="42" description="Chief position, ECI (continuous state), x component" causality="output" variability="continuous" initial="calculated" unit="m" nominal="7000000.0"/>
-    <Float64 name="r_c_y" valueReference="43" description="Chief position, ECI (continuous state), y component" causality="output" variability="continuous" initial="calculated" unit="m" nominal="7000000.0"/>
-    <Float64 name="r_c_z" valueReference="44" description="Chief position, ECI (continuous state), z component" causality="output" variability="continuous" initial="calculated" unit="m" nominal="7000000.0"/>
-    <Float64 name="v_c_x" valueReference="45" description="Chief velocity, ECI (continuous state), x component" causality="output" variability="continuous" initial="calculated" unit="m/s" nominal="7500.0"/>
-    <Float64 name="v_c_y" valueReference="46" description="Chief velocity, ECI (continuous state), y component" causality="output" variability="continuous" initial="calculated" unit="m/s" nominal="7500.0"/>
-    <Float64 name="v_c_z" valueReference="47" description="Chief velocity, ECI (continuous state), z component" causality="output" variability="continuous" initial="calculated" unit="m/s" nominal="7500.0"/>
-    <Float64 name="r_d_x" valueReference="48" description="Deputy position, ECI, x component" causality="output" variability="continuous" initial="calculated" unit="m"/>
-    <Float64 name="r_d_y" valueReference="49" description="Deputy position, ECI, y component" causality="output" variability="continuous" initial="calculated" unit="m"/>
-    <Float64 name="r_d_z" valueReference="50" description="Deputy position, ECI, z component" causality="output" variability="continuous" initial="calculated" unit="m"/>
-    <Float64 name="v_d_x" valueReference="51" description="Deputy velocity, ECI, x component" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
-    <Float64 name="v_d_y" valueReference="52" description="Deputy velocity, ECI, y component" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
-    <Float64 name="v_d_z" valueReference="53" description="Deputy velocity, ECI, z component" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
-    <Float64 name="chief_osc_a" valueReference="54" description="Chief osculating semimajor axis" causality="output" variability="continuous" initial="calculated" unit="m"/>
-    <Float64 name="chief_osc_e" valueReference="55" description="Chief osculating eccentricity" causality="output" variability="continuous" initial="calculated" unit="1"/>
-    <Float64 name="chief_osc_i" valueReference="56" description="Chief osculating inclination" causality="output" variability="continuous" initial="calculated" unit="rad" displayUnit="deg"/>
-    <Float64 name="chief_osc_raan" valueReference="57" description="Chief osculating right ascension of the ascending node (0 for an equatorial orbit)" causality="output" variability="continuous" initial="calculated" unit="rad" displayUnit="deg"/>
-    <Float64 name="chief_osc_argp" valueReference="58" description="Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)" causality="output" variability="continuous" initial="calculated" unit="rad" displayUnit="deg"/>
-    <Float64 name="chief_true_anomaly" valueReference="59" description="Chief osculating true anomaly" causality="output" variability="continuous" initial="calculated" unit="rad" displayUnit="deg"/>
-    <Float64 name="B_x" valueReference="60" description="Geomagnetic field at the deputy, ECI (the model of field_model), x component" causality="output" variability="continuous" initial="calculated" unit="T"/>
-    <Float64 name="B_y" valueReference="61" description="Geomagnetic field at the deputy, ECI (the model of field_model), y component" causality="output" variability="continuous" initial="calculated" unit="T"/>
-    <Float64 name="B_z" valueReference="62" description="Geomagnetic field at the deputy, ECI (the model of field_model), z component" causality="output" variability="continuous" initial="calculated" unit="T"/>
-    <Float64 name="f_L_x" valueReference="63" description="Lorentz acceleration on the deputy for the current q_m, ECI, x component" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
-    <Float64 name="f_L_y" valueReference="64" description="Lorentz acceleration on the deputy for the current q_m, ECI, y component" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
-    <Float64 name="f_L_z" valueReference="65" description="Lorentz acceleration on the deputy for the current q_m, ECI, z component" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
-    <Float64 name="dv_total" valueReference="66" description="Sum of the magnitudes of the impulses applied so far" causality="output" variability="discrete" initial="calculated" unit="m/s"/>
-    <Int64 name="impulses_applied" valueReference="67" description="Number of impulses applied so far" causality="output" variability="discrete" initial="calculated"/>
-    <Float64 name="altitude_chief" valueReference="68" description="Chief distance above the sphere of radius R_e, |r_c| - R_e (event indicator: impact at 0)" causality="output" variability="continuous" initial="calculated" unit="m"/>
-    <Float64 name="altitude_deputy" valueReference="69" description="Deputy distance above the sphere of radius R_e, |r_d| - R_e (event indicator: impact at 0)" causality="output" variability="continuous" initial="calculated" unit="m"/>
-    <Float64 name="rho_eci_x" valueReference="70" description="Deputy position relative to the chief, ECI (continuous state, eq. 7), x component" causality="local" variability="continuous" initial="calculated" unit="m" nominal="1000.0"/>
-    <Float64 name="rho_eci_y" valueReference="71" description="Deputy position relative to the chief, ECI (continuous state, eq. 7), y component" causality="local" variability="continuous" initial="calculated" unit="m" nominal="1000.0"/>
-    <Float64 name="rho_eci_z" valueReference="72" description="Deputy position relative to the chief, ECI (continuous state, eq. 7), z component" causality="local" variability="continuous" initial="calculated" unit="m" nominal="1000.0"/>
-    <Float64 name="rhodot_eci_x" valueReference="73" description="Deputy velocity relative to the chief, ECI (continuous state), x component" causality="local" variability="continuous" initial="calculated" unit="m/s" nominal="1.0"/>
-    <Float64 name="rhodot_eci_y" valueReference="74" description="Deputy velocity relative to the chief, ECI (continuous state), y component" causality="local" variability="continuous" initial="calculated" unit="m/s" nominal="1.0"/>
-    <Float64 name="rhodot_eci_z" valueReference="75" description="Deputy velocity relative to the chief, ECI (continuous state), z component" causality="local" variability="continuous" initial="calculated" unit="m/s" nominal="1.0"/>
-    <Float64 name="der(r_c)_x" valueReference="76" description="Time derivative of r_c (eq. 6a), x component" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="42"/>
-    <Float64 name="der(r_c)_y" valueReference="77" description="Time derivative of r_c (eq. 6a), y component" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="43"/>
-    <Float64 name="der(r_c)_z" valueReference="78" description="Time derivative of r_c (eq. 6a), z component" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="44"/>
-    <Float64 name="der(v_c)_x" valueReference="79" description="Time derivative of v_c: gravity with J2 (eq. 6a, 8), x component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="45"/>
-    <Float64 name="der(v_c)_y" valueReference="80" description="Time derivative of v_c: gravity with J2 (eq. 6a, 8), y component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="46"/>
-    <Float64 name="der(v_c)_z" valueReference="81" description="Time derivative of v_c: gravity with J2 (eq. 6a, 8), z component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="47"/>
-    <Float64 name="der(rho_eci)_x" valueReference="82" description="Time derivative of rho_eci (eq. 7), x component" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="70"/>
-    <Float64 name="der(rho_eci)_y" valueReference="83" description="Time derivative of rho_eci (eq. 7), y component" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="71"/>
-    <Float64 name="der(rho_eci)_z" valueReference="84" description="Time derivative of rho_eci (eq. 7), z component" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="72"/>
-    <Float64 name="der(rhodot_eci)_x" valueReference="85" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), x component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="73"/>
-    <Float64 name="der(rhodot_eci)_y" valueReference="86" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), y component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="74"/>
-    <Float64 name="der(rhodot_eci)_z" valueReference="87" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), z component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="75"/>
+    <Boolean name="igrf_midpoint_reuse" valueReference="27" description="Cached IGRF-14 evaluation (field_model = 1, integrator = 0): RK4's second midpoint stage takes the field of its first, the two points a h^2/4 (about 2 cm at 0.1 s) apart; relative field error below 1e-8, a quarter fewer field evaluations" causality="parameter" variability="fixed" initial="exact" start="false"/>
+    <Int64 name="integrator" valueReference="28" description="Integration method: 0 = fixed-step RK4 (step rk4_step), 1 = adaptive DOP853 (rel_tol, abs_tol)" causality="parameter" variability="fixed" initial="exact" min="0" max="1" start="0"/>
+    <Float64 name="rk4_step" valueReference="29" description="Maximum RK4 step; each communication step is cut into equal substeps no longer than this" causality="parameter" variability="fixed" initial="exact" unit="s" start="0.1"/>
+    <Float64 name="rel_tol" valueReference="30" description="DOP853 relative tolerance" causality="parameter" variability="fixed" initial="exact" unit="1" start="1e-12"/>
+    <Float64 name="abs_tol" valueReference="31" description="DOP853 absolute tolerance (applies to m and m/s state components)" causality="parameter" variability="fixed" initial="exact" unit="1" start="1e-6"/>
+    <Float64 name="q_m" valueReference="32" description="Deputy specific charge q/m, held constant over the communication step" causality="input" variability="continuous" unit="C/kg" start="0.0"/>
+    <Float64 name="dv_x" valueReference="33" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), x component" causality="input" variability="discrete" unit="m/s" start="0.0"/>
+    <Float64 name="dv_y" valueReference="34" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), y component" causality="input" variability="discrete" unit="m/s" start="0.0"/>
+    <Float64 name="dv_z" valueReference="35" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), z component" causality="input" variability="discrete" unit="m/s" start="0.0"/>
+    <Int64 name="impulse_count" valueReference="36" description="Impulse counter: when it differs from its value at the last applied impulse (0 before the first), dv is applied once, at the start of the next step (co-simulation) or in event mode (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates)" causality="input" variability="discrete" start="0"/>
+    <Float64 name="rho_x" valueReference="37" description="Deputy position relative to the chief, Hill frame (eq. 5a), x component" causality="output" variability="continuous" initial="calculated" unit="m"/>
+    <Float64 name="rho_y" valueReference="38" description="Deputy position relative to the chief, Hill frame (eq. 5a), y component" causality="output" variability="continuous" initial="calculated" unit="m"/>
+    <Float64 name="rho_z" valueReference="39" description="Deputy position relative to the chief, Hill frame (eq. 5a), z component" causality="output" variability="continuous" initial="calculated" unit="m"/>
+    <Float64 name="rhodot_x" valueReference="40" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), x component" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
+    <Float64 name="rhodot_y" valueReference="41" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), y component" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
+    <Float64 name="rhodot_z" valueReference="42" description="Deputy velocity relative to the chief, Hill frame (eq. 5b), z component" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
+    <Float64 name="r_c_x" valueReference="43" description="Chief position, ECI (continuous state), x component" causality="output" variability="continuous" initial="calculated" unit="m" nominal="7000000.0"/>
+    <Float64 name="r_c_y" valueReference="44" description="Chief position, ECI (continuous state), y component" causality="output" variability="continuous" initial="calculated" unit="m" nominal="7000000.0"/>
+    <Float64 name="r_c_z" valueReference="45" description="Chief position, ECI (continuous state), z component" causality="output" variability="continuous" initial="calculated" unit="m" nominal="7000000.0"/>
+    <Float64 name="v_c_x" valueReference="46" description="Chief velocity, ECI (continuous state), x component" causality="output" variability="continuous" initial="calculated" unit="m/s" nominal="7500.0"/>
+    <Float64 name="v_c_y" valueReference="47" description="Chief velocity, ECI (continuous state), y component" causality="output" variability="continuous" initial="calculated" unit="m/s" nominal="7500.0"/>
+    <Float64 name="v_c_z" valueReference="48" description="Chief velocity, ECI (continuous state), z component" causality="output" variability="continuous" initial="calculated" unit="m/s" nominal="7500.0"/>
+    <Float64 name="r_d_x" valueReference="49" description="Deputy position, ECI, x component" causality="output" variability="continuous" initial="calculated" unit="m"/>
+    <Float64 name="r_d_y" valueReference="50" description="Deputy position, ECI, y component" causality="output" variability="continuous" initial="calculated" unit="m"/>
+    <Float64 name="r_d_z" valueReference="51" description="Deputy position, ECI, z component" causality="output" variability="continuous" initial="calculated" unit="m"/>
+    <Float64 name="v_d_x" valueReference="52" description="Deputy velocity, ECI, x component" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
+    <Float64 name="v_d_y" valueReference="53" description="Deputy velocity, ECI, y component" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
+    <Float64 name="v_d_z" valueReference="54" description="Deputy velocity, ECI, z component" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
+    <Float64 name="chief_osc_a" valueReference="55" description="Chief osculating semimajor axis" causality="output" variability="continuous" initial="calculated" unit="m"/>
+    <Float64 name="chief_osc_e" valueReference="56" description="Chief osculating eccentricity" causality="output" variability="continuous" initial="calculated" unit="1"/>
+    <Float64 name="chief_osc_i" valueReference="57" description="Chief osculating inclination" causality="output" variability="continuous" initial="calculated" unit="rad" displayUnit="deg"/>
+    <Float64 name="chief_osc_raan" valueReference="58" description="Chief osculating right ascension of the ascending node (0 for an equatorial orbit)" causality="output" variability="continuous" initial="calculated" unit="rad" displayUnit="deg"/>
+    <Float64 name="chief_osc_argp" valueReference="59" description="Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)" causality="output" variability="continuous" initial="calculated" unit="rad" displayUnit="deg"/>
+    <Float64 name="chief_true_anomaly" valueReference="60" description="Chief osculating true anomaly" causality="output" variability="continuous" initial="calculated" unit="rad" displayUnit="deg"/>
+    <Float64 name="B_x" valueReference="61" description="Geomagnetic field at the deputy, ECI (the model of field_model), x component" causality="output" variability="continuous" initial="calculated" unit="T"/>
+    <Float64 name="B_y" valueReference="62" description="Geomagnetic field at the deputy, ECI (the model of field_model), y component" causality="output" variability="continuous" initial="calculated" unit="T"/>
+    <Float64 name="B_z" valueReference="63" description="Geomagnetic field at the deputy, ECI (the model of field_model), z component" causality="output" variability="continuous" initial="calculated" unit="T"/>
+    <Float64 name="f_L_x" valueReference="64" description="Lorentz acceleration on the deputy for the current q_m, ECI, x component" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
+    <Float64 name="f_L_y" valueReference="65" description="Lorentz acceleration on the deputy for the current q_m, ECI, y component" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
+    <Float64 name="f_L_z" valueReference="66" description="Lorentz acceleration on the deputy for the current q_m, ECI, z component" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
+    <Float64 name="dv_total" valueReference="67" description="Sum of the magnitudes of the impulses applied so far" causality="output" variability="discrete" initial="calculated" unit="m/s"/>
+    <Int64 name="impulses_applied" valueReference="68" description="Number of impulses applied so far" causality="output" variability="discrete" initial="calculated"/>
+    <Float64 name="altitude_chief" valueReference="69" description="Chief distance above the sphere of radius R_e, |r_c| - R_e (event indicator: impact at 0)" causality="output" variability="continuous" initial="calculated" unit="m"/>
+    <Float64 name="altitude_deputy" valueReference="70" description="Deputy distance above the sphere of radius R_e, |r_d| - R_e (event indicator: impact at 0)" causality="output" variability="continuous" initial="calculated" unit="m"/>
+    <Float64 name="rho_eci_x" valueReference="71" description="Deputy position relative to the chief, ECI (continuous state, eq. 7), x component" causality="local" variability="continuous" initial="calculated" unit="m" nominal="1000.0"/>
+    <Float64 name="rho_eci_y" valueReference="72" description="Deputy position relative to the chief, ECI (continuous state, eq. 7), y component" causality="local" variability="continuous" initial="calculated" unit="m" nominal="1000.0"/>
+    <Float64 name="rho_eci_z" valueReference="73" description="Deputy position relative to the chief, ECI (continuous state, eq. 7), z component" causality="local" variability="continuous" initial="calculated" unit="m" nominal="1000.0"/>
+    <Float64 name="rhodot_eci_x" valueReference="74" description="Deputy velocity relative to the chief, ECI (continuous state), x component" causality="local" variability="continuous" initial="calculated" unit="m/s" nominal="1.0"/>
+    <Float64 name="rhodot_eci_y" valueReference="75" description="Deputy velocity relative to the chief, ECI (continuous state), y component" causality="local" variability="continuous" initial="calculated" unit="m/s" nominal="1.0"/>
+    <Float64 name="rhodot_eci_z" valueReference="76" description="Deputy velocity relative to the chief, ECI (continuous state), z component" causality="local" variability="continuous" initial="calculated" unit="m/s" nominal="1.0"/>
+    <Float64 name="der(r_c)_x" valueReference="77" description="Time derivative of r_c (eq. 6a), x component" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="43"/>
+    <Float64 name="der(r_c)_y" valueReference="78" description="Time derivative of r_c (eq. 6a), y component" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="44"/>
+    <Float64 name="der(r_c)_z" valueReference="79" description="Time derivative of r_c (eq. 6a), z component" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="45"/>
+    <Float64 name="der(v_c)_x" valueReference="80" description="Time derivative of v_c: gravity with J2 (eq. 6a, 8), x component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="46"/>
+    <Float64 name="der(v_c)_y" valueReference="81" description="Time derivative of v_c: gravity with J2 (eq. 6a, 8), y component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="47"/>
+    <Float64 name="der(v_c)_z" valueReference="82" description="Time derivative of v_c: gravity with J2 (eq. 6a, 8), z component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="48"/>
+    <Float64 name="der(rho_eci)_x" valueReference="83" description="Time derivative of rho_eci (eq. 7), x component" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="71"/>
+    <Float64 name="der(rho_eci)_y" valueReference="84" description="Time derivative of rho_eci (eq. 7), y component" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="72"/>
+    <Float64 name="der(rho_eci)_z" valueReference="85" description="Time derivative of rho_eci (eq. 7), z component" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="73"/>
+    <Float64 name="der(rhodot_eci)_x" valueReference="86" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), x component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="74"/>
+    <Float64 name="der(rhodot_eci)_y" valueReference="87" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), y component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="75"/>
+    <Float64 name="der(rhodot_eci)_z" valueReference="88" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), z component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="76"/>
   </ModelVariables>
   <ModelStructure>
-    <Output valueReference="36" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="37" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="38" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="39" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="40" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="41" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="42" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="43" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="44" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="45" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="46" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="47" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="48" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="49" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="50" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="51" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="52" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="53" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="54" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="55" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="56" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="57" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="58" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="59" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="60" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="61" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="62" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="63" dependencies="31 42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="64" dependencies="31 42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="65" dependencies="31 42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="66" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="67" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="68" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <Output valueReference="69" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <ContinuousStateDerivative valueReference="76" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <ContinuousStateDerivative valueReference="77" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <ContinuousStateDerivative valueReference="78" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <ContinuousStateDerivative valueReference="79" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <ContinuousStateDerivative valueReference="80" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <ContinuousStateDerivative valueReference="81" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <ContinuousStateDerivative valueReference="82" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <ContinuousStateDerivative valueReference="83" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <ContinuousStateDerivative valueReference="84" dependencies="42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <ContinuousStateDerivative valueReference="85" dependencies="31 42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <ContinuousStateDerivative valueReference="86" dependencies="31 42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <ContinuousStateDerivative valueReference="87" dependencies="31 42 43 44 45 46 47 70 71 72 73 74 75"/>
-    <InitialUnknown valueReference="36" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="37" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="38" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="39" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="40" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="41" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="42" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="43" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="44" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="45" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="46" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="47" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="48" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="49" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="50" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="51" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="52" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="53" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="54" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="55" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="56" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="57" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="58" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="59" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="60" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="61" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="62" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
+    <Output valueReference="37" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="38" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="39" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="40" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="41" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="42" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="43" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="44" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="45" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="46" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="47" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="48" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="49" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="50" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="51" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="52" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="53" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="54" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="55" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="56" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="57" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="58" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="59" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="60" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="61" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="62" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="63" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="64" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="65" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="66" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="67" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="68" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="69" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <Output valueReference="70" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <ContinuousStateDerivative valueReference="77" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <ContinuousStateDerivative valueReference="78" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <ContinuousStateDerivative valueReference="79" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <ContinuousStateDerivative valueReference="80" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <ContinuousStateDerivative valueReference="81" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <ContinuousStateDerivative valueReference="82" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <ContinuousStateDerivative valueReference="83" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <ContinuousStateDerivative valueReference="84" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <ContinuousStateDerivative valueReference="85" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <ContinuousStateDerivative valueReference="86" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <ContinuousStateDerivative valueReference="87" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <ContinuousStateDerivative valueReference="88" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
+    <InitialUnknown valueReference="37" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="38" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="39" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="40" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="41" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="42" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="43" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="44" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="45" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="46" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="47" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="48" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="49" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="50" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="51" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="52" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="53" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="54" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="55" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="56" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="57" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="58" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="59" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="60" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="61" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="62" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
     <InitialUnknown valueReference="63" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="64" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="65" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="66" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="67" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="68" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="69" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="70" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="71" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="72" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="73" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="74" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="75" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="76" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="77" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="78" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="79" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="80" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="81" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="82" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="83" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-    <InitialUnknown valueReference="84" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
+    <InitialUnknown valueReference="64" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+    <InitialUnknown valueReference="65" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+    <InitialUnknown valueReference="66" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+    <InitialUnknown valueReference="67" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="68" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="69" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="70" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="71" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="72" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="73" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="74" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="75" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="76" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="77" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="78" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="79" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="80" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="81" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="82" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="83" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
+    <InitialUnknown valueReference="84" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
     <InitialUnknown valueReference="85" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="86" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="87" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <EventIndicator valueReference="68"/>
+    <InitialUnknown valueReference="86" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+    <InitialUnknown valueReference="87" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+    <InitialUnknown valueReference="88" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
     <EventIndicator valueReference="69"/>
+    <EventIndicator valueReference="70"/>
   </ModelStructure>
 </fmiModelDescription>
