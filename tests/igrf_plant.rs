@@ -12,7 +12,7 @@ use lorentz_formation::astro::igrf::Coefficients;
 use lorentz_formation::astro::kepler;
 use lorentz_formation::astro::magnetic_field::DipoleParams;
 use lorentz_formation::fmi::log::NoLog;
-use lorentz_formation::fmi::model::{Kind, Model};
+use lorentz_formation::fmi::model::Model;
 use lorentz_formation::models::controller::{ControllerModel, ControllerParams};
 use lorentz_formation::models::plant::{PlantModel, PlantParams};
 use lorentz_formation::plant::PlantInputs;
@@ -99,11 +99,7 @@ fn igrf_degree_one_plant_is_the_epoch_dipole_plant() {
 }
 
 fn set<M: Model>(m: &mut M, name: &str, v: f64) {
-    let var = M::variables().iter().find(|x| x.name == name).unwrap_or_else(|| panic!("{name}"));
-    match var.kind {
-        Kind::Real { set, index, .. } => set.expect("settable")(m, index, v),
-        Kind::Integer { set, .. } | Kind::Boolean { set, .. } => set.expect("settable")(m, v as i64),
-    }
+    assert!(M::variable(name).unwrap_or_else(|| panic!("{name}")).set_value(m, v), "{name} is not settable");
 }
 
 fn plant_error(params: &[(&str, f64)]) -> Option<String> {

@@ -4,25 +4,17 @@
 //! Alone in its binary, so the resident set is this test's.
 
 use lorentz_formation::fmi::log::Logger;
-use lorentz_formation::fmi::model::{Kind, Model};
+use lorentz_formation::fmi::model::Model;
 use lorentz_formation::models::controller::ControllerModel;
 use lorentz_formation::models::plant::PlantModel;
 use std::cell::RefCell;
 
 fn set<M: Model>(m: &mut M, name: &str, v: f64) {
-    let var = M::variables().iter().find(|x| x.name == name).unwrap_or_else(|| panic!("{name}"));
-    match var.kind {
-        Kind::Real { set, index, .. } => set.expect("settable")(m, index, v),
-        Kind::Integer { set, .. } | Kind::Boolean { set, .. } => set.expect("settable")(m, v as i64),
-    }
+    assert!(M::variable(name).unwrap_or_else(|| panic!("{name}")).set_value(m, v), "{name} is not settable");
 }
 
 fn get<M: Model>(m: &M, name: &str) -> f64 {
-    let var = M::variables().iter().find(|x| x.name == name).unwrap_or_else(|| panic!("{name}"));
-    match var.kind {
-        Kind::Real { get, index, .. } => get(m, index),
-        Kind::Integer { get, .. } | Kind::Boolean { get, .. } => get(m) as f64,
-    }
+    M::variable(name).unwrap_or_else(|| panic!("{name}")).value(m)
 }
 
 /// Collects the log.

@@ -206,7 +206,7 @@ impl MeanElementHybrid {
             r,
         };
         let imp = |tau: f64| Self::impulse_problem_of(&model, &d, r_k, start + tau);
-        let riccati = super::riccati::HybridRiccati::solve_with(
+        let riccati = super::riccati::HybridRiccati::solve(
             grid.method,
             &cont,
             &imp,

@@ -181,13 +181,8 @@ impl ControllerConfig {
         if self.has_horizon() {
             let impulses = self.impulses_per_orbit as f64 * self.horizon_orbits;
             let segments = (impulses + 1.0).min(usize::MAX as f64) as usize;
-            let (steps, nodes) = HybridRiccati::cost_with(
-                self.grid.method,
-                t_f,
-                self.grid.step,
-                self.grid.store_every,
-                segments,
-            );
+            let (steps, nodes) =
+                HybridRiccati::cost(self.grid.method, t_f, self.grid.step, self.grid.store_every, segments);
             if steps.is_nan() || steps > MAX_DESIGN_STEPS {
                 return Err(DesignError::RiccatiSteps(steps));
             }

@@ -201,7 +201,7 @@ impl HybridLqr {
         let start = window.start;
         let b = |tau: f64| model.b_ct(start + tau);
         let cont = ContinuousProblem { a: model.a_ct(), b: &b, q: weights.q_ct, r: weights.r_ct };
-        let riccati = HybridRiccati::solve_with(
+        let riccati = HybridRiccati::solve(
             grid.method,
             &cont,
             &|_| weights.impulse_problem(),

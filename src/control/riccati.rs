@@ -456,27 +456,13 @@ pub struct HybridRiccati {
 }
 
 impl HybridRiccati {
-    /// Solves eq. 19a backward from P(t_f) = S with RK4 of maximum step `h`, applying eq. 19b (with
-    /// the impulse problem `imp(t_k)`, whose B_ds may vary with t_k) at
-    /// each impulse time in (0, t_f) ∪ {0}, and stores every `store_every`-th node (the Hermite
+    /// Solves eq. 19a backward from P(t_f) = S with `method` of maximum step `h`, applying eq. 19b
+    /// (with the impulse problem `imp(t_k)`, whose B_ds may vary with t_k) at each impulse time in
+    /// (0, t_f) ∪ {0}, and stores every `store_every`-th node with its Ṗ from eq. 19a (the Hermite
     /// interpolation error, (λh)⁴/384, is far below RK4's, so the storage grid can be coarser).
-    /// `impulses` must be sorted. Same as [`HybridRiccati::solve_with`] with [`RiccatiMethod::Rk4`].
-    pub fn solve(
-        cont: &ContinuousProblem,
-        imp: &dyn Fn(f64) -> ImpulseProblem,
-        s: &Matrix6<f64>,
-        impulses: &[f64],
-        t_f: f64,
-        h: f64,
-        store_every: usize,
-    ) -> HybridRiccati {
-        Self::solve_with(RiccatiMethod::Rk4, cont, imp, s, impulses, t_f, h, store_every)
-    }
-
-    /// [`HybridRiccati::solve`] with eq. 19a integrated by `method` (same steps, nodes, jumps of
-    /// eq. 19b and stored Ṗ from eq. 19a).
+    /// `impulses` must be sorted.
     #[allow(clippy::too_many_arguments)]
-    pub fn solve_with(
+    pub fn solve(
         method: RiccatiMethod,
         cont: &ContinuousProblem,
         imp: &dyn Fn(f64) -> ImpulseProblem,
@@ -581,23 +567,12 @@ impl HybridRiccati {
             && self.p0_minus.is_none_or(|p| p.iter().all(|x| x.is_finite()))
     }
 
-    /// Upper bound of the RK4 steps and stored nodes of [`HybridRiccati::solve`] for a horizon
-    /// `t_f` cut into `segments` by impulses, known before it runs (each segment takes at least
-    /// one stored interval of `store_every` steps).
-    pub fn cost(t_f: f64, h: f64, store_every: usize, segments: usize) -> (f64, f64) {
-        Self::cost_with(RiccatiMethod::Rk4, t_f, h, store_every, segments)
-    }
-
-    /// [`HybridRiccati::cost`] for [`HybridRiccati::solve_with`]: the work in RK4 steps (a Radau
-    /// step counts [`RADAU5_STEP_COST`], each segment [`RADAU5_SEGMENT_COST`] more; an estimate,
-    /// not a bound, for Radau) and the stored nodes (the same for both methods).
-    pub fn cost_with(
-        method: RiccatiMethod,
-        t_f: f64,
-        h: f64,
-        store_every: usize,
-        segments: usize,
-    ) -> (f64, f64) {
+    /// The work of [`HybridRiccati::solve`] for a horizon `t_f` cut into `segments` by impulses,
+    /// known before it runs, in RK4 steps (each segment takes at least one stored interval of
+    /// `store_every` steps; a Radau step counts [`RADAU5_STEP_COST`], each segment
+    /// [`RADAU5_SEGMENT_COST`] more, an estimate, not a bound), and the stored nodes (the same for
+    /// both methods).
+    pub fn cost(method: RiccatiMethod, t_f: f64, h: f64, store_every: usize, segments: usize) -> (f64, f64) {
         let m = store_every.max(1) as f64;
         let intervals = t_f / (h * m) + segments as f64;
         let nodes = intervals + 2.0 * segments as f64;
@@ -657,7 +632,7 @@ mod tests {
         let cont = ContinuousProblem { a: model.a_ct(), b: &b, q: block(1e2, 1e5), r: 1e10 };
         let impulses = crate::control::schedule::impulse_times(per_orbit, 0.0, period, period);
         let s = block(1e6, 1e6);
-        (HybridRiccati::solve_with(method, &cont, &paper2_impulse, &s, &impulses, period, h, 1), impulses)
+        (HybridRiccati::solve(method, &cont, &paper2_impulse, &s, &impulses, period, h, 1), impulses)
     }
 
     /// A step giving exactly `n` steps over the orbit (the solver takes ⌈T/h⌉), so grids nest.
@@ -766,7 +741,7 @@ mod tests {
         let (h, t_f) = (0.5, 200.0);
         assert!(peak * h > 1000.0, "peak rate {peak:e}: the problem is not stiff at h = {h}");
         let none = |_: f64| -> ImpulseProblem { unreachable!("no impulses") };
-        let solve = |m| HybridRiccati::solve_with(m, &cont, &none, &Matrix6::zeros(), &[], t_f, h, 1);
+        let solve = |m| HybridRiccati::solve(m, &cont, &none, &Matrix6::zeros(), &[], t_f, h, 1);
         let err = rel(&solve(RiccatiMethod::Radau5).p(0.0, Side::After), &p_care);
         println!("peak closed-loop rate {peak:.3e} 1/s; Radau P(0) vs CARE {err:.3e}");
         assert!(err < 1e-10, "Radau P(0) vs CARE: {err:e}");

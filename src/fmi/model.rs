@@ -96,6 +96,25 @@ pub struct Variable<M> {
 }
 
 impl<M> Variable<M> {
+    /// The value in `m` as f64 (Integer and Boolean converted).
+    pub fn value(&self, m: &M) -> f64 {
+        match self.kind {
+            Kind::Real { get, index, .. } => get(m, index),
+            Kind::Integer { get, .. } | Kind::Boolean { get, .. } => get(m) as f64,
+        }
+    }
+
+    /// Sets the value in `m` from an f64 (Integer and Boolean truncated; no range check, which
+    /// is the model's at initialization); false for a variable without a setter.
+    pub fn set_value(&self, m: &mut M, v: f64) -> bool {
+        match self.kind {
+            Kind::Real { set: Some(set), index, .. } => set(m, index, v),
+            Kind::Integer { set: Some(set), .. } | Kind::Boolean { set: Some(set), .. } => set(m, v as i64),
+            _ => return false,
+        }
+        true
+    }
+
     /// Base type of the variable.
     pub fn base_type(&self) -> BaseType {
         match self.kind {
@@ -141,6 +160,10 @@ pub trait Model: Sized + Send + 'static {
     fn new() -> Self;
     /// The variable table (built once).
     fn variables() -> &'static [Variable<Self>];
+    /// The variable of this name.
+    fn variable(name: &str) -> Option<&'static Variable<Self>> {
+        Self::variables().iter().find(|v| v.name == name)
+    }
     /// Validates the parameters and prepares the run from `start_time` to `stop_time` (None: not
     /// known). Errors name the offending variable.
     fn initialize(

@@ -1,6 +1,39 @@
 //! The FMU models: the plant and the controller as [`crate::fmi::model::Model`] implementations
 //! (exported at the crate root with [`crate::export_models!`]).
 
+/// Implements [`SharedParams`] for a model whose parameter block `p` holds `chief`, `gravity`,
+/// `field` and `start_epoch_jd`.
+macro_rules! shared_params_in_p {
+    ($model:ty) => {
+        impl super::SharedParams for $model {
+            fn chief(&self) -> &crate::astro::kepler::InitialElements {
+                &self.p.chief
+            }
+            fn chief_mut(&mut self) -> &mut crate::astro::kepler::InitialElements {
+                &mut self.p.chief
+            }
+            fn gravity(&self) -> &crate::astro::constants::GravityParams {
+                &self.p.gravity
+            }
+            fn gravity_mut(&mut self) -> &mut crate::astro::constants::GravityParams {
+                &mut self.p.gravity
+            }
+            fn field(&self) -> &crate::astro::magnetic_field::DipoleParams {
+                &self.p.field
+            }
+            fn field_mut(&mut self) -> &mut crate::astro::magnetic_field::DipoleParams {
+                &mut self.p.field
+            }
+            fn start_epoch_jd(&self) -> f64 {
+                self.p.start_epoch_jd
+            }
+            fn start_epoch_jd_mut(&mut self) -> &mut f64 {
+                &mut self.p.start_epoch_jd
+            }
+        }
+    };
+}
+
 pub mod controller;
 pub mod plant;
 
@@ -10,7 +43,7 @@ use crate::astro::igrf::Coefficients;
 use crate::astro::kepler::InitialElements;
 use crate::astro::magnetic_field::DipoleParams;
 use crate::astro::{OutOfDomain, Quantity};
-use crate::fmi::model::{Kind, Table, Variable};
+use crate::fmi::model::Table;
 
 /// A model with the physical parameters both models share: the chief's elements, gravity and the
 /// field. Their variables are declared once, in [`shared_parameters`].
@@ -69,14 +102,6 @@ pub fn variable(q: Quantity) -> &'static str {
 /// An out-of-domain parameter as a message naming its variable.
 pub fn named(e: &OutOfDomain) -> String {
     format!("{} = {:?}: {}", variable(e.quantity), e.value, e.requirement)
-}
-
-/// The value of a scalar variable of `m` as f64 (Integer and Boolean converted).
-fn value<M>(v: &Variable<M>, m: &M) -> f64 {
-    match v.kind {
-        Kind::Real { get, index, .. } => get(m, index),
-        Kind::Integer { get, .. } | Kind::Boolean { get, .. } => get(m) as f64,
-    }
 }
 
 /// The shared parameters, declared once for both models. `chief` says what the elements are to

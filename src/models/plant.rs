@@ -259,32 +259,7 @@ pub const WARN_DV: f64 = 100.0;
 /// h⁴, from 8e-6 m per orbit at 0.1 s (the J2 test) to about 1 m at T/3000 (2 s at 7092 km).
 pub const WARN_RK4_FRACTION: f64 = 1.0 / 3000.0;
 
-impl super::SharedParams for PlantModel {
-    fn chief(&self) -> &ChiefOrbit {
-        &self.p.chief
-    }
-    fn chief_mut(&mut self) -> &mut ChiefOrbit {
-        &mut self.p.chief
-    }
-    fn gravity(&self) -> &GravityParams {
-        &self.p.gravity
-    }
-    fn gravity_mut(&mut self) -> &mut GravityParams {
-        &mut self.p.gravity
-    }
-    fn field(&self) -> &DipoleParams {
-        &self.p.field
-    }
-    fn field_mut(&mut self) -> &mut DipoleParams {
-        &mut self.p.field
-    }
-    fn start_epoch_jd(&self) -> f64 {
-        self.p.start_epoch_jd
-    }
-    fn start_epoch_jd_mut(&mut self) -> &mut f64 {
-        &mut self.p.start_epoch_jd
-    }
-}
+shared_params_in_p!(PlantModel);
 
 impl PlantModel {
     /// Warns once per run about inputs outside the regime the model is meant for.

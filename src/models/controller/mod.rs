@@ -6,9 +6,6 @@ mod params;
 
 pub use params::ControllerParams;
 
-use crate::astro::constants::GravityParams;
-use crate::astro::kepler::InitialElements as ChiefOrbit;
-use crate::astro::magnetic_field::DipoleParams;
 use crate::control::cost::HybridCost;
 use crate::control::design::{Formulation, HorizonMode, MAX_DESIGN_ECCENTRICITY, Plan};
 use crate::control::law::{Command, Measurement};
@@ -50,39 +47,14 @@ pub struct ControllerModel {
     out: Outputs,
 }
 
-impl super::SharedParams for ControllerModel {
-    fn chief(&self) -> &ChiefOrbit {
-        &self.p.chief
-    }
-    fn chief_mut(&mut self) -> &mut ChiefOrbit {
-        &mut self.p.chief
-    }
-    fn gravity(&self) -> &GravityParams {
-        &self.p.gravity
-    }
-    fn gravity_mut(&mut self) -> &mut GravityParams {
-        &mut self.p.gravity
-    }
-    fn field(&self) -> &DipoleParams {
-        &self.p.field
-    }
-    fn field_mut(&mut self) -> &mut DipoleParams {
-        &mut self.p.field
-    }
-    fn start_epoch_jd(&self) -> f64 {
-        self.p.start_epoch_jd
-    }
-    fn start_epoch_jd_mut(&mut self) -> &mut f64 {
-        &mut self.p.start_epoch_jd
-    }
-}
+shared_params_in_p!(ControllerModel);
 
 impl ControllerModel {
     /// Refuses a parameter set away from its default where the chosen design does not use it.
     fn refuse_inapplicable(&self) -> Result<(), String> {
         let default = Self::new();
         for v in Self::variables().iter().filter(|v| v.causality == Causality::Parameter) {
-            let (value, dflt) = (super::value(v, self), super::value(v, &default));
+            let (value, dflt) = (v.value(self), v.value(&default));
             if value.to_bits() != dflt.to_bits()
                 && let Some(why) = self.p.inapplicable(&v.name)
             {
