@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -41,3 +44,43 @@ def core_exe(plant_fmu) -> Path:
 def core(core_exe):
     """`helpers.core_propagate` once the example is built."""
     return helpers.core_propagate
+
+
+class InstalledPackage:
+    """The lorentz_formation wheel installed into its own venv, run as a user would: from a
+    temporary working folder, with PATH holding only the venv and the system, and no variable
+    pointing into the checkout."""
+
+    def __init__(self, venv: Path, wheel: Path):
+        self.venv, self.wheel = venv, wheel
+        self.python = venv / "bin" / "python"
+        self.binary = venv / "bin" / "lorentz-formation"
+        drop = ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV", "LORENTZ_FORMATION_BIN",
+                "LORENTZ_FORMATION_FMU_DIR", "CARGO_TARGET_DIR")
+        self.env = {k: v for k, v in os.environ.items() if k not in drop}
+        self.env["PATH"] = f"{venv / 'bin'}:/usr/bin:/bin"
+
+    def run(self, args, cwd, check=True, timeout=600, **kw) -> subprocess.CompletedProcess:
+        """`args` from the venv (`python ...` is the venv's python) in `cwd`."""
+        args = [str(self.python) if a == "python" else str(a) for a in args]
+        p = subprocess.run(args, cwd=cwd, env=self.env, capture_output=True, text=True,
+                           timeout=timeout, **kw)
+        if check and p.returncode != 0:
+            raise AssertionError(f"{' '.join(args)} exited {p.returncode}\n--- stdout ---\n"
+                                 f"{p.stdout[-4000:]}\n--- stderr ---\n{p.stderr[-4000:]}")
+        return p
+
+
+@pytest.fixture(scope="session")
+def pkg(tmp_path_factory) -> InstalledPackage:
+    """scripts/build_wheel.sh's wheel installed into a fresh venv target/pkg-venv (its
+    dependencies from PyPI, held to the versions of requirements.txt)."""
+    out = helpers.run(["bash", "scripts/build_wheel.sh"], timeout=1800).stdout.strip().splitlines()
+    wheel = Path(out[-1])
+    assert wheel.is_file(), f"scripts/build_wheel.sh printed {out[-1]!r}, not a wheel"
+    venv = helpers.TARGET_DIR / "pkg-venv"
+    helpers.run([sys.executable, "-m", "venv", "--clear", str(venv)])
+    helpers.run([str(venv / "bin" / "pip"), "install", "-q", "--disable-pip-version-check",
+                 "-c", str(helpers.ROOT / "tests" / "python" / "requirements.txt"), str(wheel)],
+                timeout=1200)
+    return InstalledPackage(venv, wheel)
