@@ -3,7 +3,7 @@
 twenty-impulse Gramian) with the real geomagnetic field as the truth, against the same loops with
 the tilted-dipole truth the controller was designed for.
 
-For each pair, three runs of the Rust master (target/release/examples/formation) through the
+For each pair, three runs of the Rust master (target/release/lorentz-formation) through the
 FMI 2.0 FMUs (target/fmu/fmi2), 10 orbits at 0.1 s:
 
 * dipole truth: scenarios/<name>.toml (plant and design: the DGRF 1975 dipole of the papers);
@@ -15,7 +15,7 @@ FMI 2.0 FMUs (target/fmu/fmi2), 10 orbits at 0.1 s:
 
 Measures from each run's metrics.json: RMS position error, mean sum |Δv| per orbit, RMS specific
 charge, and the master's wall time. Build first: `cargo run --release -p fmu_build` and
-`cargo build --release --example formation`. Usage: scripts/igrf_results.py
+`cargo build --release -p lorentz_master --bin lorentz-formation`. Usage: scripts/igrf_results.py
 """
 
 import json
@@ -24,7 +24,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-MASTER = ROOT / "target" / "release" / "examples" / "formation"
+MASTER = ROOT / "target" / "release" / "lorentz-formation"
 FMUS = ROOT / "target" / "fmu" / "fmi2"
 OUT = ROOT / "target" / "results-igrf"
 DOC = ROOT / "docs" / "RESULTS_IGRF.md"

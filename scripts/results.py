@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Regenerates docs/RESULTS.md: runs every paper scenario through the FMUs with the Rust master
-(target/release/examples/formation), for the three readings of paper 2 eq. 16 where the
+(target/release/lorentz-formation), for the three readings of paper 2 eq. 16 where the
 reference is elliptic, and writes our measures beside the papers' tables, a per-reading summary
 of the agreement with paper 2's Tables 1 and 2, a sensitivity study of the Table 1 cases over
 choices the paper leaves unstated, and the plots of the nominal runs.
@@ -20,7 +20,7 @@ import numpy
 import pandas
 
 ROOT = Path(__file__).resolve().parent.parent
-MASTER = ROOT / "target" / "release" / "examples" / "formation"
+MASTER = ROOT / "target" / "release" / "lorentz-formation"
 STAGE_LAW = ROOT / "target" / "release" / "examples" / "stage_law"
 FMUS = ROOT / "target" / "fmu" / "fmi2"
 OUT = ROOT / "target" / "results-doc"
@@ -106,7 +106,7 @@ def field_sets(**values: float) -> list[str]:
 def run(name: str, sets: list[str], tag: str, plots: bool = False) -> dict:
     out = OUT / (name + tag)
     cmd = [str(MASTER), "--quiet", "--scenario", str(ROOT / "scenarios" / f"{name}.toml"),
-           "--fmu-dir", str(FMUS), "--out", str(out)]
+           "--fmu-dir", str(FMUS), "--out", str(out), "--output-every", "0"]
     if not plots:
         cmd.append("--no-plots")
     for s in sets:
@@ -124,7 +124,7 @@ def try_run(name: str, sets: list[str], tag: str) -> tuple[dict | None, str]:
     """Like `run`, but a failed run returns (None, the master's last error line)."""
     out = OUT / (name + tag)
     cmd = [str(MASTER), "--quiet", "--no-plots", "--scenario", str(ROOT / "scenarios" / f"{name}.toml"),
-           "--fmu-dir", str(FMUS), "--out", str(out)]
+           "--fmu-dir", str(FMUS), "--out", str(out), "--output-every", "0"]
     for s in sets:
         cmd += ["--set", s]
     done = subprocess.run(cmd, capture_output=True, text=True)

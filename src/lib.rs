@@ -9,9 +9,7 @@ pub mod analysis;
 pub mod astro;
 pub mod control;
 pub mod fmi;
-pub mod metrics;
 pub mod models;
 pub mod plant;
-pub mod scenario;
 
 export_models!(models::plant::PlantModel, models::controller::ControllerModel);

@@ -122,11 +122,11 @@ fn paper1_fig7_si_design_is_finite_with_radau() {
     use lorentz_formation::control::design::Formulation;
     use lorentz_formation::control::riccati::RiccatiMethod;
     use lorentz_formation::models::controller::ControllerParams;
-    use lorentz_formation::scenario::Scenario;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios/paper1_fig7_polar_impulsive_rk1e8.toml");
-    let c = Scenario::load(&path).unwrap().controller.unwrap();
-    let v = |name: &str| c[name].as_f64();
+    let sc: toml::Table = std::fs::read_to_string(&path).unwrap().parse().unwrap();
+    let c = sc["controller"].as_table().unwrap();
+    let v = |name: &str| c[name].as_float().or_else(|| c[name].as_integer().map(|i| i as f64)).unwrap();
     let p = ControllerParams {
         formulation: 1,
         chief: InitialElements {

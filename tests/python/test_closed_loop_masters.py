@@ -37,7 +37,7 @@ import fmpy_master  # noqa: E402
 import make_ssp  # noqa: E402
 
 SCENARIO = helpers.ROOT / "scenarios" / "paper2_sec42_hybrid4_elliptic.toml"
-FORMATION_EXE = helpers.TARGET_DIR / "release" / "examples" / "formation"
+FORMATION_EXE = helpers.TARGET_DIR / "release" / "lorentz-formation"
 MU = 3.986e14
 
 # (a) same grid, both masters: 0.6 orbit holds the impulses at 0, T/4 and T/2.
@@ -87,7 +87,7 @@ def formation_exe(fmu_dir, tmp_path_factory) -> Path:
     """The Rust master, built once (after the FMUs, from the same sources) and copied to a
     private directory, so that concurrent builds cannot replace it between the runs."""
     cargo = shutil.which("cargo") or "cargo"
-    helpers.run([cargo, "build", "--release", "--example", "formation"])
+    helpers.run([cargo, "build", "--release", "-p", "lorentz_master", "--bin", "lorentz-formation"])
     assert FORMATION_EXE.is_file()
     exe = tmp_path_factory.mktemp("formation") / FORMATION_EXE.name
     shutil.copy2(FORMATION_EXE, exe)
@@ -105,7 +105,7 @@ def fmus(fmu_dir) -> Path:
 
 def run_rust(exe: Path, scenario: Path, fmus: Path, out: Path, comm_step: float) -> dict:
     helpers.run([str(exe), "--scenario", str(scenario), "--fmu-dir", str(fmus), "--out", str(out),
-                 "--comm-step", repr(comm_step), "--quiet", "--no-plots"], timeout=600)
+                 "--comm-step", repr(comm_step), "--quiet", "--no-plots", "--output-every", "0"], timeout=600)
     traj = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True, dtype=float)
     return {
         "traj": traj,

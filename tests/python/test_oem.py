@@ -1,4 +1,4 @@
-"""The Rust master's CCSDS OEM 2.0 output (`examples/formation.rs --oem`), read back with an
+"""The Rust master's CCSDS OEM 2.0 output (`lorentz-formation --oem`), read back with an
 independent parser: the PyPI `oem` package (KVN reader, epochs as astropy Times).
 
 The OEM files must hold exactly the trajectory.csv rows: epoch = start + t (the CSV prints t with
@@ -26,7 +26,7 @@ from oem import OrbitEphemerisMessage
 import helpers
 
 SCENARIO = helpers.ROOT / "scenarios" / "paper2_sec42_hybrid4_elliptic.toml"
-FORMATION_EXE = helpers.TARGET_DIR / "release" / "examples" / "formation"
+FORMATION_EXE = helpers.TARGET_DIR / "release" / "lorentz-formation"
 ORBITS = 0.2
 EPOCH = "2026-01-01T00:00:00"
 #: 2026-01-01T00:00:00 UTC as a Julian date.
@@ -44,7 +44,7 @@ ECI = {
 def formation_exe(fmu_dir, tmp_path_factory) -> Path:
     """The Rust master, built once (after the FMUs) and copied to a private directory."""
     cargo = shutil.which("cargo") or "cargo"
-    helpers.run([cargo, "build", "--release", "--example", "formation"])
+    helpers.run([cargo, "build", "--release", "-p", "lorentz_master", "--bin", "lorentz-formation"])
     assert FORMATION_EXE.is_file()
     exe = tmp_path_factory.mktemp("formation_oem") / FORMATION_EXE.name
     shutil.copy2(FORMATION_EXE, exe)
@@ -67,7 +67,7 @@ def scenario_copy(dir_: Path, plant_extra: str = "") -> Path:
 def master(exe: Path, scenario: Path, fmus: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
     return subprocess.run(
         [str(exe), "--scenario", str(scenario), "--fmu-dir", str(fmus), "--out", str(out),
-         "--quiet", "--no-plots", *extra],
+         "--quiet", "--no-plots", "--output-every", "0", *extra],
         cwd=helpers.ROOT, capture_output=True, text=True, timeout=600)
 
 

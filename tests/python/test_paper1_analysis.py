@@ -3,7 +3,7 @@ solver: `analysis floquet` designs both Table 1 cases and writes A_c, G = B_ss B
 P_ss, the Gramian eigenvalues, ν0 and the closed-loop Floquet multipliers; here scipy solves
 eq. 20 again and the Floquet structure of Table 2 is checked.
 
-The example is built once per session (`cargo build --release --example analysis`)."""
+The example is built once per session (`cargo build --release -p lorentz_master --example analysis`)."""
 
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ CASES = ("equatorial", "polar")
 @pytest.fixture(scope="session")
 def analysis_exe():
     cargo = shutil.which("cargo") or "cargo"
-    helpers.run([cargo, "build", "--release", "--example", "analysis"])
+    helpers.run([cargo, "build", "--release", "-p", "lorentz_master", "--example", "analysis"])
     assert ANALYSIS_EXE.is_file()
     return ANALYSIS_EXE
 

@@ -1,6 +1,7 @@
 //! Scenarios as data: a TOML file names FMU parameter values for the plant and (optionally) the
 //! controller, the horizon and the communication step. Masters read it; nothing is compiled in.
 
+use crate::dispersions::{Dispersions, Target};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -54,6 +55,8 @@ pub struct Scenario {
     /// The paper's reported figures, for the side-by-side table (name -> value).
     #[serde(default)]
     pub paper: BTreeMap<String, f64>,
+    /// Monte Carlo dispersions (see [`crate::dispersions`]); applied by [`Scenario::disperse`].
+    pub dispersions: Option<Dispersions>,
 }
 
 impl Scenario {
@@ -65,6 +68,9 @@ impl Scenario {
         }
         if !(s.comm_step > 0.0 && s.comm_step.is_finite()) {
             return Err(format!("comm_step = {} must be positive", s.comm_step));
+        }
+        if let Some(d) = &s.dispersions {
+            d.plan()?;
         }
         Ok(s)
     }
@@ -97,11 +103,70 @@ impl Scenario {
         Ok(())
     }
 
+    /// Applies run `run`'s dispersions to the parameters and the deputy offset. `start` gives an
+    /// FMU parameter's start value (its modelDescription's) where the scenario sets none. Returns
+    /// the dispersed values by key (`plant.B0` → value).
+    pub fn disperse(
+        &mut self,
+        run: u64,
+        start: impl Fn(&Target) -> Option<Value>,
+    ) -> Result<BTreeMap<String, Value>, String> {
+        let plan =
+            self.dispersions.as_ref().ok_or("--run needs a [dispersions] table in the scenario")?.plan()?;
+        let mut out = BTreeMap::new();
+        for d in plan.draw(run) {
+            let value = match &d.target {
+                Target::Plant(n) => {
+                    let v = d.apply(self.plant.get(n).cloned().or_else(|| start(&d.target)).as_ref())?;
+                    self.plant.insert(n.clone(), v.clone());
+                    v
+                }
+                Target::Controller(n) => {
+                    let nominal = self
+                        .controller
+                        .as_ref()
+                        .ok_or_else(|| format!("dispersion {}: the scenario has no controller", d.key))?
+                        .get(n)
+                        .cloned()
+                        .or_else(|| start(&d.target));
+                    let v = d.apply(nominal.as_ref())?;
+                    self.controller.as_mut().map(|c| c.insert(n.clone(), v.clone()));
+                    v
+                }
+                Target::Shared(n) => {
+                    let c = self
+                        .controller
+                        .as_mut()
+                        .ok_or_else(|| format!("dispersion {}: the scenario has no controller", d.key))?;
+                    let (p, q) = (self.plant.get(n), c.get(n));
+                    if p.is_some() && q.is_some() && p != q {
+                        return Err(format!(
+                            "dispersion {}: plant.{n} = {p:?} and controller.{n} = {q:?} differ; disperse each alone",
+                            d.key
+                        ));
+                    }
+                    let nominal = p.or(q).cloned().or_else(|| start(&Target::Plant(n.clone())));
+                    let v = d.apply(nominal.as_ref())?;
+                    c.insert(n.clone(), v.clone());
+                    self.plant.insert(n.clone(), v.clone());
+                    v
+                }
+                Target::Offset(k) => {
+                    let v = d.apply(Some(&Value::Real(self.deputy_offset[*k])))?;
+                    self.deputy_offset[*k] = v.as_f64();
+                    v
+                }
+            };
+            out.insert(d.key, value);
+        }
+        Ok(out)
+    }
+
     /// The chief's Keplerian period from the scenario's plant parameters (defaults otherwise).
     pub fn chief_period(&self) -> f64 {
-        let d = crate::models::plant::PlantParams::default();
+        let d = lorentz_formation::models::plant::PlantParams::default();
         let a = self.plant.get("chief_a").map_or(d.chief.a, Value::as_f64);
         let mu = self.plant.get("mu").map_or(d.gravity.mu, Value::as_f64);
-        crate::astro::kepler::period(mu, a)
+        lorentz_formation::astro::kepler::period(mu, a)
     }
 }

@@ -17,15 +17,12 @@
 //! update) and go back to Step Mode. The plant applies the impulse as a state jump in the event
 //! iteration.
 
-#![allow(dead_code)]
-
 pub mod instance;
-pub mod oem;
-pub mod plot;
 
+use crate::dispersions::Target;
+use crate::metrics::{Accumulator, Metrics, Sample};
+use crate::scenario::{Scenario, Value};
 pub use instance::{Fmi2Instance, Fmi3Instance, Instance, StepOutcome};
-use lorentz_formation::metrics::{self, Metrics, Sample};
-use lorentz_formation::scenario::{Scenario, Value};
 use nalgebra::{Vector3, Vector6};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -145,16 +142,28 @@ pub enum Interface {
     Fmi3EventMode,
 }
 
-/// What a run produced.
+/// One communication point as the master records it, taken at the point's first exchange
+/// (before any impulse there).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Row {
+    /// Time, error, charge and |f_ct|.
+    pub sample: Sample,
+    /// Relative state (ρ_H, ρ̇_H) [m, m/s].
+    pub hill: [f64; 6],
+    /// Chief and deputy ECI states r_c, v_c, r_d, v_d [m, m/s] (the plant's outputs read in the
+    /// same exchange as `hill`).
+    pub eci: [f64; 12],
+}
+
+/// Where a run's rows go as they are produced (a writer, a collector, nothing).
+pub type Sink<'a> = &'a mut dyn FnMut(&Row) -> Result<(), String>;
+
+/// What a run produced; the rows went to the run's [`Sink`] (nothing of them is kept).
 pub struct RunResult {
-    /// One sample per communication point (the last one at the horizon), taken at the point's
-    /// first exchange (before any impulse there).
-    pub samples: Vec<Sample>,
-    /// Relative state (ρ_H, ρ̇_H) at each sample.
-    pub hill: Vec<[f64; 6]>,
-    /// Chief and deputy ECI states at each sample: r_c, v_c, r_d, v_d [m, m/s] (the plant's
-    /// outputs read in the same exchange as `hill`).
-    pub eci: Vec<[f64; 12]>,
+    /// The last row (at the horizon).
+    pub last: Row,
+    /// Rows produced (communication points).
+    pub rows: usize,
     /// The impulses commanded (and applied: one commanded at the horizon is never applied).
     pub impulses: Vec<Vector3<f64>>,
     /// Times at which the plant applied an impulse: one entry per increment of its
@@ -177,33 +186,64 @@ pub struct RunResult {
     pub plant_parameters: BTreeMap<String, Value>,
 }
 
-/// Runs a scenario through the FMI 2.0 FMUs in `fmu_dir` with communication step `h`; `progress`
-/// is called with the time after every step.
-pub fn run(sc: &Scenario, fmu_dir: &Path, h: f64, progress: impl FnMut(f64)) -> Result<RunResult, String> {
-    run_with(Interface::Fmi2, sc, fmu_dir, h, progress)
-}
-
 /// Runs a scenario through the FMUs in `fmu_dir` (FMI 2.0 or 3.0 ones, as `interface` says) with
-/// communication step `h`; `progress` is called with the time after every step.
+/// communication step `h`; every row goes to `sink` as it is produced, and `progress` is called
+/// with the time after every step.
 pub fn run_with(
     interface: Interface,
     sc: &Scenario,
     fmu_dir: &Path,
     h: f64,
+    sink: Sink,
     progress: impl FnMut(f64),
 ) -> Result<RunResult, String> {
     match interface {
-        Interface::Fmi2 => run_generic::<Fmi2Instance>(sc, fmu_dir, h, false, progress),
-        Interface::Fmi3StepMode => run_generic::<Fmi3Instance>(sc, fmu_dir, h, false, progress),
-        Interface::Fmi3EventMode => run_generic::<Fmi3Instance>(sc, fmu_dir, h, true, progress),
+        Interface::Fmi2 => run_generic::<Fmi2Instance>(sc, fmu_dir, h, false, sink, progress),
+        Interface::Fmi3StepMode => run_generic::<Fmi3Instance>(sc, fmu_dir, h, false, sink, progress),
+        Interface::Fmi3EventMode => run_generic::<Fmi3Instance>(sc, fmu_dir, h, true, sink, progress),
     }
+}
+
+/// [`run_with`] keeping every row (for tests and short runs: memory grows with the run).
+pub fn run_traced(
+    interface: Interface,
+    sc: &Scenario,
+    fmu_dir: &Path,
+    h: f64,
+) -> Result<(RunResult, Vec<Row>), String> {
+    let mut rows = Vec::new();
+    let r = run_with(
+        interface,
+        sc,
+        fmu_dir,
+        h,
+        &mut |row| {
+            rows.push(*row);
+            Ok(())
+        },
+        |_| {},
+    )?;
+    Ok((r, rows))
+}
+
+/// The start values of the FMI 2.0 FMUs' variables in `fmu_dir` (their modelDescription's), for
+/// the nominal of a dispersion the scenario does not set.
+pub fn start_values(fmu_dir: &Path) -> Result<impl Fn(&Target) -> Option<Value>, String> {
+    let plant = instance::fmi2_start_values(&fmu_dir.join("FormationPlant.fmu"))?;
+    let ctrl = instance::fmi2_start_values(&fmu_dir.join("HybridLqrController.fmu"))?;
+    Ok(move |t: &Target| match t {
+        Target::Plant(n) => plant.get(n).cloned(),
+        Target::Controller(n) => ctrl.get(n).cloned(),
+        Target::Shared(n) => plant.get(n).cloned(),
+        Target::Offset(_) => None,
+    })
 }
 
 /// Most event iterations at one instant before the master gives up.
 const MAX_EVENT_ITERATIONS: usize = 100;
 
 /// The closed loop's wiring and what it has recorded so far.
-struct Master<I: Instance> {
+struct Master<'a, I: Instance> {
     plant: Slave<I>,
     ctrl: Option<Slave<I>>,
     plant_out: Vec<u32>,
@@ -220,9 +260,10 @@ struct Master<I: Instance> {
     eps: f64,
     meas: [f64; 18],
     out: Vec<f64>,
-    samples: Vec<Sample>,
-    hill: Vec<[f64; 6]>,
-    eci: Vec<[f64; 12]>,
+    sink: Sink<'a>,
+    acc: Accumulator,
+    last: Row,
+    rows: usize,
     impulses: Vec<Vector3<f64>>,
     impulse_times: Vec<f64>,
     last_count: i64,
@@ -231,7 +272,7 @@ struct Master<I: Instance> {
     next_event: f64,
 }
 
-impl<I: Instance> Master<I> {
+impl<I: Instance> Master<'_, I> {
     /// The exchange at t; returns the sample of this point and the plant's outputs (ρ_H, ρ̇_H,
     /// r_c, v_c, r_d, v_d).
     fn exchange(&mut self, t: f64) -> Result<(Sample, [f64; 18]), String> {
@@ -254,6 +295,7 @@ impl<I: Instance> Master<I> {
             // An impulse commanded at the last point (the horizon) is never applied.
             if count != self.last_count && t < self.stop - self.eps {
                 self.impulses.push(dv);
+                self.acc.impulse(&dv);
                 self.last_count = count;
             }
         } else {
@@ -265,10 +307,16 @@ impl<I: Instance> Master<I> {
         Ok((sample, self.meas))
     }
 
-    fn record(&mut self, (sample, meas): (Sample, [f64; 18])) {
-        self.samples.push(sample);
-        self.hill.push(meas[..6].try_into().expect("six values"));
-        self.eci.push(meas[6..].try_into().expect("twelve values"));
+    fn record(&mut self, (sample, meas): (Sample, [f64; 18])) -> Result<(), String> {
+        let mut row = Row { sample, ..Default::default() };
+        row.hill.copy_from_slice(&meas[..6]);
+        row.eci.copy_from_slice(&meas[6..]);
+        if self.ctrl.is_some() {
+            self.acc.sample(&sample);
+        }
+        self.last = row;
+        self.rows += 1;
+        (self.sink)(&row)
     }
 
     /// Reads the plant's impulse counter; every increment since the last read is an impulse
@@ -294,7 +342,7 @@ impl<I: Instance> Master<I> {
         for k in 0..MAX_EVENT_ITERATIONS {
             let point = self.exchange(t)?;
             if k == 0 && record {
-                self.record(point);
+                self.record(point)?;
             }
             let mut again = false;
             let mut slaves: Vec<&mut Slave<I>> = self.ctrl.iter_mut().collect();
@@ -333,6 +381,7 @@ fn run_generic<I: Instance>(
     fmu_dir: &Path,
     h: f64,
     event_mode: bool,
+    sink: Sink,
     mut progress: impl FnMut(f64),
 ) -> Result<RunResult, String> {
     let period = sc.chief_period();
@@ -393,7 +442,6 @@ fn run_generic<I: Instance>(
         c.exit_init()?;
     }
 
-    let capacity = (stop / h).ceil() as usize + 64;
     let mut m = Master {
         plant,
         ctrl,
@@ -411,9 +459,10 @@ fn run_generic<I: Instance>(
         stop,
         eps: 1e-9 * stop.max(1.0),
         meas,
-        samples: Vec::with_capacity(capacity),
-        hill: Vec::with_capacity(capacity),
-        eci: Vec::with_capacity(capacity),
+        sink,
+        acc: Accumulator::default(),
+        last: Row::default(),
+        rows: 0,
         impulses: Vec::new(),
         impulse_times: Vec::new(),
         last_count: 0,
@@ -436,7 +485,7 @@ fn run_generic<I: Instance>(
     loop {
         let point = m.exchange(t)?;
         if !sampled {
-            m.record(point);
+            m.record(point)?;
         }
         if t >= stop - eps {
             break;
@@ -505,11 +554,10 @@ fn run_generic<I: Instance>(
     if let Some(c) = &mut m.ctrl {
         c.inst.terminate().map_err(|e| format!("controller: {e}"))?;
     }
-    let metrics = m.ctrl.is_some().then(|| metrics::compute(&m.samples, &m.impulses, m.cost, period));
+    let metrics = m.ctrl.is_some().then(|| m.acc.finish(m.cost, period));
     Ok(RunResult {
-        samples: m.samples,
-        hill: m.hill,
-        eci: m.eci,
+        last: m.last,
+        rows: m.rows,
         impulses: m.impulses,
         impulse_times: m.impulse_times,
         metrics,
@@ -520,25 +568,4 @@ fn run_generic<I: Instance>(
         period,
         plant_parameters,
     })
-}
-
-/// Sends the FMUs' and the importer's warnings and errors to stderr (for tests and benches;
-/// the `formation` example has its own logger).
-pub fn log_to_stderr() {
-    struct StderrLog;
-    impl log::Log for StderrLog {
-        fn enabled(&self, m: &log::Metadata) -> bool {
-            m.level() <= log::Level::Warn
-        }
-        fn log(&self, r: &log::Record) {
-            if self.enabled(r.metadata()) {
-                eprintln!("[{} {}] {}", r.level(), r.target(), r.args());
-            }
-        }
-        fn flush(&self) {}
-    }
-    static LOG: StderrLog = StderrLog;
-    if log::set_logger(&LOG).is_ok() {
-        log::set_max_level(log::LevelFilter::Warn);
-    }
 }

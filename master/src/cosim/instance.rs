@@ -5,6 +5,7 @@
 //! Int64) and `B` (Boolean). FMI 2 has no Event Mode: its event calls return an error, and the
 //! master never makes them on an FMI 2 instance.
 
+use crate::scenario::Value;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation as _, Common as _};
 use fmi::fmi3::import::Fmi3Import;
@@ -87,6 +88,27 @@ pub trait Instance: Sized {
 
 fn err<E: std::fmt::Debug>(what: &str) -> impl Fn(E) -> String + '_ {
     move |e| format!("{what}: {e:?}")
+}
+
+/// The start values in an FMI 2.0 FMU's modelDescription.xml by variable name.
+pub fn fmi2_start_values(path: &Path) -> Result<HashMap<String, Value>, String> {
+    use fmi::fmi2::schema::ScalarVariableElement as E;
+    let import: Fmi2Import = fmi::import::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(import
+        .model_description()
+        .model_variables
+        .variables
+        .iter()
+        .filter_map(|v| {
+            let start = match &v.elem {
+                E::Real(r) => r.start.map(Value::Real),
+                E::Integer(i) => i.start.map(|i| Value::Int(i.into())),
+                E::Boolean(b) => b.start.map(Value::Bool),
+                _ => None,
+            }?;
+            Some((v.name.clone(), start))
+        })
+        .collect())
 }
 
 impl Instance for Fmi2Instance {

@@ -1,7 +1,7 @@
 //! PNG line plots of a run's time series (plotters, bitmap backend, DejaVu Sans from Debian's
 //! fonts-dejavu-core).
 
-use lorentz_formation::metrics::Sample;
+use crate::metrics::Sample;
 use plotters::prelude::*;
 use std::path::Path;
 

@@ -3,20 +3,48 @@
 //! Sec. 4.4's metre-level errors, and insensitivity to the communication step; and the FMI 3.0
 //! FMUs against the FMI 2.0 ones, with and without event mode.
 
-#[path = "../examples/cosim/mod.rs"]
-mod cosim;
-
-use cosim::Interface;
-use lorentz_formation::scenario::{Scenario, Value};
+use lorentz_master::cosim::{self, Interface};
+use lorentz_master::metrics::{self, Sample};
+use lorentz_master::scenario::{Scenario, Value};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+
+/// The workspace root.
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("master/ is in the workspace")
+}
+
+/// A run with every row kept.
+struct Traced {
+    res: cosim::RunResult,
+    samples: Vec<Sample>,
+    hill: Vec<[f64; 6]>,
+}
+
+impl std::ops::Deref for Traced {
+    type Target = cosim::RunResult;
+    fn deref(&self) -> &cosim::RunResult {
+        &self.res
+    }
+}
+
+fn traced(interface: Interface, sc: &Scenario, dir: &Path, h: f64) -> Result<Traced, String> {
+    let (res, rows) = cosim::run_traced(interface, sc, dir, h)?;
+    // The online metrics equal those of the stored samples, bit for bit.
+    let samples: Vec<Sample> = rows.iter().map(|r| r.sample).collect();
+    if let Some(m) = &res.metrics {
+        let stored = metrics::compute(&samples, &res.impulses, m.cost, res.period);
+        assert_eq!(format!("{stored:?}"), format!("{m:?}"), "{}: online and stored metrics differ", sc.name);
+    }
+    Ok(Traced { res, hill: rows.iter().map(|r| r.hill).collect(), samples })
+}
 
 /// Packages the FMUs once into a private folder (fmu_build builds the cdylib itself) and returns
 /// it; the FMI 2.0 FMUs are in its `fmi2/`, the FMI 3.0 ones in its `fmi3/`.
 fn fmu_root() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let root = root();
         let out = root.join("target").join("test-fmus-closed-loop");
         let status = std::process::Command::new(env!("CARGO"))
             .args(["run", "--release", "-q", "-p", "fmu_build", "--", "--out"])
@@ -40,23 +68,22 @@ fn fmu_dir() -> PathBuf {
 }
 
 fn scenario(name: &str) -> Scenario {
-    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(format!("{name}.toml")))
-        .unwrap()
+    Scenario::load(&root().join("scenarios").join(format!("{name}.toml"))).unwrap()
 }
 
-fn run(sc: &Scenario, h: f64) -> cosim::RunResult {
-    cosim::run(sc, &fmu_dir(), h, |_| {}).unwrap_or_else(|e| panic!("{}: {e}", sc.name))
+fn run(sc: &Scenario, h: f64) -> Traced {
+    traced(Interface::Fmi2, sc, &fmu_dir(), h).unwrap_or_else(|e| panic!("{}: {e}", sc.name))
 }
 
 /// A run through the given interface (FMI 2.0 or 3.0 FMUs, step or event protocol).
-fn run_via(interface: Interface, sc: &Scenario, h: f64) -> cosim::RunResult {
-    cosim::log_to_stderr();
+fn run_via(interface: Interface, sc: &Scenario, h: f64) -> Traced {
+    lorentz_master::log_to_stderr();
     let dir = fmu_dir_of(if interface == Interface::Fmi2 { 2 } else { 3 });
-    cosim::run_with(interface, sc, &dir, h, |_| {})
+    traced(interface, sc, &dir, h)
         .unwrap_or_else(|e| panic!("{} through {interface:?}, h = {h} s: {e}", sc.name))
 }
 
-fn position_error(s: &lorentz_formation::metrics::Sample) -> f64 {
+fn position_error(s: &Sample) -> f64 {
     s.e.fixed_rows::<3>(0).norm()
 }
 
@@ -93,9 +120,8 @@ fn table1_ordering_of_the_three_controllers() {
 /// beyond 100 m for most of the horizon.
 #[test]
 fn sec43_hybrid_removes_the_offset_lorentz_only_does_not() {
-    let max_after_one_orbit = |r: &cosim::RunResult| {
-        r.samples.iter().filter(|s| s.t >= r.period).map(position_error).fold(0.0, f64::max)
-    };
+    let max_after_one_orbit =
+        |r: &Traced| r.samples.iter().filter(|s| s.t >= r.period).map(position_error).fold(0.0, f64::max);
     let hyb = scenario("paper2_sec43_offset_hybrid4_elliptic");
     let r = run(&hyb, hyb.comm_step);
     let initial = position_error(&r.samples[0]);
@@ -263,7 +289,7 @@ fn impulse_schedule(sc: &Scenario) -> Vec<f64> {
 
 /// Largest |ρ_H difference| over the communication points the two runs share (times within
 /// 1e-9 s), with the number of shared points.
-fn position_difference(a: &cosim::RunResult, b: &cosim::RunResult) -> (f64, usize) {
+fn position_difference(a: &Traced, b: &Traced) -> (f64, usize) {
     let (mut i, mut j, mut common, mut max) = (0, 0, 0, 0.0_f64);
     while i < a.samples.len() && j < b.samples.len() {
         let (ta, tb) = (a.samples[i].t, b.samples[j].t);
@@ -334,7 +360,7 @@ fn fmi3_without_event_mode_equals_fmi2_bit_for_bit() {
         let mut sc = base.clone();
         sc.orbits = orbits;
         let (a, b) = (run_via(Interface::Fmi2, &sc, h), run_via(Interface::Fmi3StepMode, &sc, h));
-        let bits = |r: &cosim::RunResult, k: usize| -> Vec<u64> {
+        let bits = |r: &Traced, k: usize| -> Vec<u64> {
             let s = &r.samples[k];
             [s.t, s.q_m, s.f_ct]
                 .iter()
@@ -350,7 +376,7 @@ fn fmi3_without_event_mode_equals_fmi2_bit_for_bit() {
         assert_eq!(a.impulses, b.impulses);
         assert_eq!(a.impulse_times, b.impulse_times);
         assert_eq!(a.steps, b.steps);
-        let cost = |r: &cosim::RunResult| r.metrics.expect("closed loop").cost.to_bits();
+        let cost = |r: &Traced| r.metrics.expect("closed loop").cost.to_bits();
         assert_eq!(cost(&a), cost(&b));
         assert_eq!((b.early_returns, b.event_iterations), (0, 0));
         eprintln!(

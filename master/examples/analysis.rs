@@ -8,9 +8,7 @@
 //! in rad; si: δa in m). The equatorial case uses i = 1 deg: Gauss's equations (eq. 5) divide by
 //! sin i and are singular at i = 0.
 
-#[path = "cosim/plot.rs"]
-#[allow(dead_code)] // the time-series plot is the master's
-mod plot;
+use lorentz_master::plot;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};

@@ -46,7 +46,8 @@ pub fn frame_comments() -> Vec<String> {
     .collect()
 }
 
-/// One object's ephemeris: states (SI: m, m/s) at times (s after `start`).
+/// One object's ephemeris header: what the metadata says, and the span [t_first, t_last] (s after
+/// `start`) its data lines will cover.
 pub struct Ephemeris<'a> {
     /// OBJECT_NAME.
     pub object_name: &'a str,
@@ -54,10 +55,10 @@ pub struct Ephemeris<'a> {
     pub object_id: &'a str,
     /// The run's start epoch (UTC).
     pub start: &'a StartEpoch,
-    /// Sample times [s] after the start, increasing.
-    pub times: &'a [f64],
-    /// Position [m] and velocity [m/s] at each time.
-    pub states: &'a [[f64; 6]],
+    /// Time of the first state [s] after the start (START_TIME).
+    pub t_first: f64,
+    /// Time of the last state [s] after the start (STOP_TIME).
+    pub t_last: f64,
     /// COMMENT lines of the header (after CCSDS_OEM_VERS).
     pub header_comments: &'a [String],
     /// COMMENT lines of the metadata block (after META_START).
@@ -102,67 +103,92 @@ fn comments(w: &mut impl Write, lines: &[String]) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Writes the KVN OEM of one object. Refuses an empty ephemeris, non-increasing epochs and
-/// non-finite components (OEM has no representation of them).
-pub fn write(w: &mut impl Write, eph: &Ephemeris) -> Result<(), String> {
-    if eph.times.is_empty() || eph.times.len() != eph.states.len() {
-        return Err(format!(
-            "OEM {}: {} times and {} states (at least one of each, as many of each)",
-            eph.object_name,
-            eph.times.len(),
-            eph.states.len()
-        ));
+/// A KVN OEM of one object written as states come (streamed: nothing is kept but the last
+/// epoch). Refuses non-increasing epochs, non-finite components (OEM has no representation of
+/// them), and, at [`OemWriter::finish`], an ephemeris that is empty or does not end at STOP_TIME.
+pub struct OemWriter<W: Write> {
+    w: W,
+    name: String,
+    start: StartEpoch,
+    first: String,
+    stop: String,
+    last: Option<String>,
+}
+
+impl<W: Write> OemWriter<W> {
+    /// Writes the header, the metadata and the data block's comments.
+    pub fn new(mut w: W, eph: &Ephemeris) -> Result<Self, String> {
+        let first = epoch_text(eph.start.at(eph.t_first));
+        let stop = epoch_text(eph.start.at(eph.t_last));
+        if stop < first {
+            return Err(format!("OEM {}: STOP_TIME {stop} precedes START_TIME {first}", eph.object_name));
+        }
+        (|| -> std::io::Result<()> {
+            writeln!(w, "CCSDS_OEM_VERS = {VERSION}")?;
+            comments(&mut w, eph.header_comments)?;
+            writeln!(w, "CREATION_DATE = {}", epoch_text(eph.created))?;
+            writeln!(w, "ORIGINATOR = {ORIGINATOR}")?;
+            writeln!(w)?;
+            writeln!(w, "META_START")?;
+            comments(&mut w, eph.meta_comments)?;
+            writeln!(w, "OBJECT_NAME = {}", eph.object_name)?;
+            writeln!(w, "OBJECT_ID = {}", eph.object_id)?;
+            writeln!(w, "CENTER_NAME = {CENTER_NAME}")?;
+            writeln!(w, "REF_FRAME = {REF_FRAME}")?;
+            writeln!(w, "TIME_SYSTEM = {TIME_SYSTEM}")?;
+            writeln!(w, "START_TIME = {first}")?;
+            writeln!(w, "STOP_TIME = {stop}")?;
+            writeln!(w, "META_STOP")?;
+            writeln!(w)?;
+            comments(&mut w, eph.data_comments)
+        })()
+        .map_err(|e| format!("OEM {}: {e}", eph.object_name))?;
+        Ok(OemWriter { w, name: eph.object_name.to_string(), start: *eph.start, first, stop, last: None })
     }
-    let epochs: Vec<String> = eph.times.iter().map(|&t| epoch_text(eph.start.at(t))).collect();
-    if let Some(k) = (1..epochs.len()).find(|&k| epochs[k] <= epochs[k - 1]) {
-        return Err(format!(
-            "OEM {}: epoch {} (t = {} s) does not follow {} (t = {} s)",
-            eph.object_name,
-            epochs[k],
-            eph.times[k],
-            epochs[k - 1],
-            eph.times[k - 1]
-        ));
-    }
-    if let Some(k) = eph.states.iter().position(|x| x.iter().any(|v| !v.is_finite())) {
-        return Err(format!("OEM {}: non-finite state at t = {} s", eph.object_name, eph.times[k]));
-    }
-    let io = |e: std::io::Error| format!("OEM {}: {e}", eph.object_name);
-    (|| -> std::io::Result<()> {
-        writeln!(w, "CCSDS_OEM_VERS = {VERSION}")?;
-        comments(w, eph.header_comments)?;
-        writeln!(w, "CREATION_DATE = {}", epoch_text(eph.created))?;
-        writeln!(w, "ORIGINATOR = {ORIGINATOR}")?;
-        writeln!(w)?;
-        writeln!(w, "META_START")?;
-        comments(w, eph.meta_comments)?;
-        writeln!(w, "OBJECT_NAME = {}", eph.object_name)?;
-        writeln!(w, "OBJECT_ID = {}", eph.object_id)?;
-        writeln!(w, "CENTER_NAME = {CENTER_NAME}")?;
-        writeln!(w, "REF_FRAME = {REF_FRAME}")?;
-        writeln!(w, "TIME_SYSTEM = {TIME_SYSTEM}")?;
-        writeln!(w, "START_TIME = {}", epochs[0])?;
-        writeln!(w, "STOP_TIME = {}", epochs[epochs.len() - 1])?;
-        writeln!(w, "META_STOP")?;
-        writeln!(w)?;
-        comments(w, eph.data_comments)?;
-        for (epoch, x) in epochs.iter().zip(eph.states) {
-            write!(w, "{epoch}")?;
+
+    /// Writes the state x = (r [m], v [m/s]) at t [s] after the start, in km and km/s.
+    pub fn state(&mut self, t: f64, x: &[f64]) -> Result<(), String> {
+        let epoch = epoch_text(self.start.at(t));
+        let name = &self.name;
+        match &self.last {
+            None if epoch != self.first => {
+                return Err(format!("OEM {name}: the first epoch {epoch} is not START_TIME {}", self.first));
+            }
+            Some(last) if epoch <= *last => {
+                return Err(format!("OEM {name}: epoch {epoch} (t = {t} s) does not follow {last}"));
+            }
+            _ => {}
+        }
+        if x.len() != 6 || x.iter().any(|v| !v.is_finite()) {
+            return Err(format!("OEM {name}: the state at t = {t} s must be six finite numbers, not {x:?}"));
+        }
+        (|| -> std::io::Result<()> {
+            write!(self.w, "{epoch}")?;
             for v in x {
                 // m, m/s → km, km/s.
-                write!(w, " {:>23}", real_text(v / 1000.0))?;
+                write!(self.w, " {:>23}", real_text(v / 1000.0))?;
             }
-            writeln!(w)?;
+            writeln!(self.w)
+        })()
+        .map_err(|e| format!("OEM {name}: {e}"))?;
+        self.last = Some(epoch);
+        Ok(())
+    }
+
+    /// Checks that the data ended at STOP_TIME and flushes.
+    pub fn finish(mut self) -> Result<(), String> {
+        if self.last.as_deref() != Some(self.stop.as_str()) {
+            return Err(format!(
+                "OEM {}: the data end at {:?}, not at STOP_TIME {}",
+                self.name, self.last, self.stop
+            ));
         }
-        w.flush()
-    })()
-    .map_err(io)
+        self.w.flush().map_err(|e| format!("OEM {}: {e}", self.name))
+    }
 }
 
 #[cfg(test)]
 mod tests {
-    // No imports: the benches compile this module with cfg(test) but without the test harness,
-    // which drops the #[test] functions and would leave imports unused.
 
     #[test]
     fn reals_round_trip_with_a_signed_exponent() {

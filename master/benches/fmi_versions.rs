@@ -1,21 +1,18 @@
 //! FMI 2.0 against FMI 3.0 (a benchmark, not a test): the paper 2 Sec. 4.2 closed loop
 //! (4-impulse hybrid, elliptic reference, 10 orbits) through the built FMUs with the Rust master
-//! (examples/cosim), wall time per interface and communication step, side by side, with ratios
+//! (lorentz_master::cosim), wall time per interface and communication step, side by side, with ratios
 //! against FMI 2.0 at 0.1 s. The 60 s runs are the step protocol cut at next_impulse_time (FMI 2,
 //! FMI 3 without event mode) and FMI 3 with event mode and early return at the impulse times.
 //!
 //! `cargo bench --bench fmi_versions [-- --repeat N]` (best of N, default 1).
 
-#[path = "../examples/cosim/mod.rs"]
-mod cosim;
-
-use cosim::Interface;
-use lorentz_formation::scenario::Scenario;
+use lorentz_master::cosim::{self, Interface};
+use lorentz_master::scenario::Scenario;
 use std::path::Path;
 use std::time::Instant;
 
 fn main() {
-    cosim::log_to_stderr();
+    lorentz_master::log_to_stderr();
     let mut repeat = 1;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -23,7 +20,7 @@ fn main() {
             repeat = args.next().and_then(|n| n.parse().ok()).expect("--repeat N");
         }
     }
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("master/ is in the workspace");
     let out = root.join("target").join("bench-fmus-fmi-versions");
     let status = std::process::Command::new(env!("CARGO"))
         .args(["run", "--release", "-q", "-p", "fmu_build", "--", "--out"])
@@ -55,7 +52,7 @@ fn main() {
         let mut last = None;
         for _ in 0..repeat {
             let started = Instant::now();
-            let r = cosim::run_with(interface, &sc, &dir, h, |_| {})
+            let r = cosim::run_with(interface, &sc, &dir, h, &mut |_| Ok(()), |_| {})
                 .unwrap_or_else(|e| panic!("{label}, h = {h} s: {e}"));
             best = best.min(started.elapsed().as_secs_f64());
             last = Some(r);

@@ -21,10 +21,10 @@ use lorentz_formation::astro::hill_frame::HillFrame;
 use lorentz_formation::control::cost::HybridCost;
 use lorentz_formation::control::design::{HorizonMode, Plan};
 use lorentz_formation::control::law::{ControlLaw, Measurement};
-use lorentz_formation::metrics::{self, Sample};
 use lorentz_formation::models::controller::ControllerParams;
 use lorentz_formation::models::plant::PlantParams;
 use lorentz_formation::plant::dynamics::{Forces, State, split};
+use lorentz_master::metrics::{self, Sample};
 
 struct Args {
     stage: bool,
