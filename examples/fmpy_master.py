@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Formation co-simulation with fmpy as the FMI importer. FMI 2.0 (default): the same exchange as
-the Rust master (`examples/cosim/mod.rs`, function `run`), call for call, so both produce the same
+the Rust master (`master/src/cosim/mod.rs`, function `run_with`), call for call, so both produce the same
 trajectory. FMI 3.0 (`--fmi 3`, the FMUs of target/fmu/fmi3): the same exchange through
 fmpy's FMU3Slave, or, with `--event-mode`, the event-mode protocol of the FMUs' FMI 3 interface
 (early return at the impulses, event iterations; see `_event_mode_loop`).

@@ -6,7 +6,7 @@
     python examples/make_ssp.py results/paper2_sec42_hybrid4_elliptic/parameters.json \
         --fmi 3 --out formation_fmi3.ssp          # the FMI 3.0 FMUs of target/fmu/fmi3
 
-Input: the `parameters.json` a master wrote (`examples/formation.rs` or `examples/fmpy_master.py`):
+Input: the `parameters.json` a master wrote (`lorentz-formation` or `examples/fmpy_master.py`):
 {"plant": {...}, "controller": {...} | null, "comm_step": h, "stop_time": T}, the plant
 parameters including the deputy's initial state as the master placed it.
 

@@ -252,8 +252,14 @@ fn run(args: Args) -> Result<(), String> {
             .map_err(|e| e.to_string())?,
     );
     let started = std::time::Instant::now();
+    let mut shown = 0;
     let r = cosim::run_with(Interface::Fmi2, &sc, &args.fmu_dir, h, &mut sink, |t| {
-        bar.set_position((1000.0 * t / stop) as u64)
+        // The bar in permille, touched only when that changes (it reads the clock).
+        let p = (1000.0 * t / stop) as u64;
+        if p != shown {
+            shown = p;
+            bar.set_position(p);
+        }
     })?;
     let wall = started.elapsed().as_secs_f64();
     bar.finish_and_clear();

@@ -68,8 +68,8 @@ impl<I: Instance> Slave<I> {
         names.iter().map(|n| self.vr(n).map(|v| v.0)).collect()
     }
 
-    fn ctx(&self, what: &str) -> impl Fn(String) -> String + '_ {
-        let what = what.to_string();
+    /// Prefixes an error with the instance name and the call (allocates on the error path only).
+    fn ctx<'s>(&'s self, what: &'s str) -> impl Fn(String) -> String + 's {
         move |e| format!("{} {what}: {e}", self.name)
     }
 
