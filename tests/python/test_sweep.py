@@ -28,7 +28,7 @@ seed = 20261218
 [dispersions.parameters]
 "deputy_offset.x" = { dist = "normal", sigma = 16.67 }
 "plant.B0" = { dist = "uniform", low = -0.05, high = 0.05, mode = "scale" }
-"plant.greenwich_angle0" = { dist = "uniform", low = 0.0, high = 6.283185307179586, mode = "set" }
+"shared.greenwich_angle0" = { dist = "uniform", low = 0.0, high = 6.283185307179586, mode = "set" }
 """
 #: Chief eccentricities the plant refuses: every run fails in the FMU.
 HYPERBOLIC = """
@@ -105,7 +105,7 @@ def test_local_cluster_sweep_equals_serial_runs(local_sweep, serial):
     assert f"{RUNS}/{RUNS} runs (0 failed)" in p.stderr  # the progress counter
     table = rows(out)
     assert [r["run"] for r in table] == list(range(RUNS))
-    dispersed = ("deputy_offset.x", "plant.B0", "plant.greenwich_angle0")
+    dispersed = ("deputy_offset.x", "plant.B0", "shared.greenwich_angle0")
     for k, r in enumerate(table):
         ref = serial[k]
         assert run_metrics(out, k) == ref["metrics"], f"run {k}"
