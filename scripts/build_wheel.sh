@@ -8,7 +8,19 @@
 #    bin bindings) as the wheel's script, beside the Python package.
 # Needs cargo, libclang (bindgen, for the master) and maturin ($MATURIN, else .venv/bin/maturin,
 # else on PATH); the installed wheel needs none of them.
+#
+# Usage: scripts/build_wheel.sh [--manylinux2014]
+#   default          the binary linked against this machine's glibc (wheel tag manylinux_2_<this>)
+#   --manylinux2014  the binary linked by zig against glibc 2.17 like the FMUs (maturin --zig; needs
+#                    ziglang, in .venv from scripts/setup.sh): a wheel for older Linux too, at the
+#                    cost of a second build of the dependencies for the explicit target (minutes)
 set -euo pipefail
+portable=()
+case "${1:-}" in
+  "") ;;
+  --manylinux2014) portable=(--zig --compatibility manylinux_2_17) ;;
+  *) echo "build_wheel.sh: unknown argument $1 (use --manylinux2014 or nothing)" >&2; exit 2 ;;
+esac
 cd "$(dirname "$0")/.."
 root=$(pwd)
 maturin=${MATURIN:-}
@@ -30,7 +42,8 @@ cp scenarios/*.toml "$pkg/scenarios/"
 wheels="$root/target/wheels"
 mkdir -p "$wheels"
 rm -f "$wheels"/lorentz_formation-*.whl
-(cd python && "$maturin" build --release --out "$wheels" >&2)
+# maturin --zig runs `python -m ziglang`: the venv's python with ziglang first on PATH.
+(cd python && PATH="$root/.venv/bin:$PATH" "$maturin" build --release ${portable[@]+"${portable[@]}"} --out "$wheels" >&2)
 wheel=$(ls "$wheels"/lorentz_formation-*.whl 2>/dev/null | head -1)
 [ -n "$wheel" ] || { echo "build_wheel.sh: maturin built no wheel" >&2; exit 1; }
 echo "$wheel"

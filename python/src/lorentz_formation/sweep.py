@@ -154,9 +154,10 @@ def client_for(scheduler: str | None, workers: int | None):
 
 
 def execute(sw: Sweep, n: int, scheduler: str | None = None, workers: int | None = None,
-            progress: bool = True) -> dict[int, dict]:
-    """Runs the missing runs of 0..n-1 on Dask; returns the error records of tasks that raised
-    after their retries (their runs have no folder, a resume re-runs them)."""
+            progress: bool = True, client=None) -> dict[int, dict]:
+    """Runs the missing runs of 0..n-1 on Dask (on `client` when given, else on a client of
+    `client_for`); returns the error records of tasks that raised after their retries (their
+    runs have no folder, a resume re-runs them)."""
     from distributed import as_completed
 
     todo = [k for k in range(n) if k not in completed(sw, n)]
@@ -164,7 +165,9 @@ def execute(sw: Sweep, n: int, scheduler: str | None = None, workers: int | None
     errors: dict[int, dict] = {}
     if not todo:
         return errors
-    client, cluster = client_for(scheduler, workers)
+    own = client is None
+    if own:
+        client, cluster = client_for(scheduler, workers)
     try:
         token = uuid.uuid4().hex[:8]
         futures = {
@@ -183,9 +186,10 @@ def execute(sw: Sweep, n: int, scheduler: str | None = None, workers: int | None
                 failed = True
             bar.add(failed)
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        if own:
+            client.close()
+            if cluster is not None:
+                cluster.close()
     return errors
 
 
