@@ -248,8 +248,8 @@ struct Master<'a, I: Instance> {
     ctrl: Option<Slave<I>>,
     plant_out: Vec<u32>,
     f_l: Vec<u32>,
-    plant_q: Vec<u32>,
-    plant_dv: Vec<u32>,
+    /// q_m, dv_x, dv_y, dv_z: set in one call.
+    plant_q_dv: Vec<u32>,
     plant_count: u32,
     plant_applied: u32,
     ctrl_in_vr: Vec<u32>,
@@ -289,8 +289,7 @@ impl<I: Instance> Master<'_, I> {
             self.cost = out[2];
             let dv = Vector3::new(out[3], out[4], out[5]);
             sample.e = Vector6::from_column_slice(&out[6..12]);
-            self.plant.put(&self.plant_q, &[out[0]])?;
-            self.plant.put(&self.plant_dv, &out[3..6])?;
+            self.plant.put(&self.plant_q_dv, &[out[0], out[3], out[4], out[5]])?;
             self.plant.put_int(self.plant_count, count)?;
             // An impulse commanded at the last point (the horizon) is never applied.
             if count != self.last_count && t < self.stop - self.eps {
@@ -447,8 +446,7 @@ fn run_generic<I: Instance>(
         ctrl,
         plant_out,
         f_l,
-        plant_q,
-        plant_dv,
+        plant_q_dv: [plant_q, plant_dv].concat(),
         plant_count,
         plant_applied,
         ctrl_in_vr,
@@ -533,8 +531,11 @@ fn run_generic<I: Instance>(
             }
             (t + step, false)
         };
-        // An impulse applied inside doStep is applied at its start.
-        m.note_applied(t)?;
+        // An impulse applied inside doStep is applied at its start (the counter is read while
+        // one is commanded and not yet seen applied).
+        if m.last_count != m.last_applied {
+            m.note_applied(t)?;
+        }
         t = t_next;
         if (t - stop).abs() < eps {
             t = stop;
