@@ -263,6 +263,10 @@ pub unsafe extern "C" fn fmi2SetReal(
     }))
 }
 
+/// Values per slave call when fmi2Integer / fmi2Boolean arrays are widened to i64: a stack
+/// buffer, so a get or set allocates nothing.
+const CHUNK: usize = 32;
+
 fn get_ints(
     c: *mut c_void,
     func: &str,
@@ -274,11 +278,14 @@ fn get_ints(
     code(with_instance(c, func, mask::GET, |h| {
         let (vr, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(value, n, "value")?) };
         h.inst.prepare_for_get()?;
-        let mut wide = vec![0i64; n];
-        h.inst.slave.get_ints(vr, &mut wide, ty)?;
-        for ((o, v), r) in out.iter_mut().zip(wide).zip(vr) {
-            *o =
-                c_int::try_from(v).map_err(|_| format!("value {v} of vr {r} does not fit in fmi2Integer"))?;
+        let mut buf = [0i64; CHUNK];
+        for (vr, out) in vr.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+            let wide = &mut buf[..vr.len()];
+            h.inst.slave.get_ints(vr, wide, ty)?;
+            for ((o, &v), r) in out.iter_mut().zip(wide.iter()).zip(vr) {
+                *o = c_int::try_from(v)
+                    .map_err(|_| format!("value {v} of vr {r} does not fit in fmi2Integer"))?;
+            }
         }
         Ok(Status::Ok)
     }))
@@ -294,9 +301,15 @@ fn set_ints(
 ) -> Fmi2Status {
     code(with_instance(c, func, mask::SET, |h| {
         let (vr, vals) = unsafe { (slice(vr, n, "vr")?, slice(value, n, "value")?) };
-        let wide: Vec<i64> = vals.iter().map(|&v| v as i64).collect();
         let scope = h.inst.scope();
-        h.inst.slave.set_ints(vr, &wide, ty, scope)?;
+        let mut buf = [0i64; CHUNK];
+        for (vr, vals) in vr.chunks(CHUNK).zip(vals.chunks(CHUNK)) {
+            let wide = &mut buf[..vr.len()];
+            for (w, &v) in wide.iter_mut().zip(vals) {
+                *w = v as i64;
+            }
+            h.inst.slave.set_ints(vr, wide, ty, scope)?;
+        }
         Ok(Status::Ok)
     }))
 }

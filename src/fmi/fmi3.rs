@@ -404,12 +404,9 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     }))
 }
 
-fn get_wide(h: &mut Handle, vr: &[Vr], ty: BaseType) -> Result<Vec<i64>, ModelError> {
-    h.inst.prepare_for_get()?;
-    let mut wide = vec![0i64; vr.len()];
-    h.inst.slave.get_ints(vr, &mut wide, ty)?;
-    Ok(wide)
-}
+/// Values per slave call when fmi3Boolean arrays are widened to i64: a stack buffer, so a get or
+/// set allocates nothing.
+const CHUNK: usize = 32;
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetInt64(
@@ -422,7 +419,8 @@ pub unsafe extern "C" fn fmi3GetInt64(
     code(with_instance(c, "fmi3GetInt64", mask::GET, |h| {
         scalar_counts(n_vr, n_values)?;
         let (vr, out) = unsafe { (slice(vr, n_vr, "valueReferences")?, slice_mut(values, n_vr, "values")?) };
-        out.copy_from_slice(&get_wide(h, vr, BaseType::Integer)?);
+        h.inst.prepare_for_get()?;
+        h.inst.slave.get_ints(vr, out, BaseType::Integer)?;
         Ok(Status::Ok)
     }))
 }
@@ -455,8 +453,14 @@ pub unsafe extern "C" fn fmi3GetBoolean(
     code(with_instance(c, "fmi3GetBoolean", mask::GET, |h| {
         scalar_counts(n_vr, n_values)?;
         let (vr, out) = unsafe { (slice(vr, n_vr, "valueReferences")?, slice_mut(values, n_vr, "values")?) };
-        for (o, v) in out.iter_mut().zip(get_wide(h, vr, BaseType::Boolean)?) {
-            *o = v != 0;
+        h.inst.prepare_for_get()?;
+        let mut buf = [0i64; CHUNK];
+        for (vr, out) in vr.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+            let wide = &mut buf[..vr.len()];
+            h.inst.slave.get_ints(vr, wide, BaseType::Boolean)?;
+            for (o, &v) in out.iter_mut().zip(wide.iter()) {
+                *o = v != 0;
+            }
         }
         Ok(Status::Ok)
     }))
@@ -473,9 +477,15 @@ pub unsafe extern "C" fn fmi3SetBoolean(
     code(with_instance(c, "fmi3SetBoolean", mask::SET, |h| {
         scalar_counts(n_vr, n_values)?;
         let (vr, vals) = unsafe { (slice(vr, n_vr, "valueReferences")?, slice(values, n_vr, "values")?) };
-        let wide: Vec<i64> = vals.iter().map(|&b| (b != 0) as i64).collect();
         let scope = h.inst.scope();
-        h.inst.slave.set_ints(vr, &wide, BaseType::Boolean, scope)?;
+        let mut buf = [0i64; CHUNK];
+        for (vr, vals) in vr.chunks(CHUNK).zip(vals.chunks(CHUNK)) {
+            let wide = &mut buf[..vr.len()];
+            for (w, &b) in wide.iter_mut().zip(vals) {
+                *w = (b != 0) as i64;
+            }
+            h.inst.slave.set_ints(vr, wide, BaseType::Boolean, scope)?;
+        }
         Ok(Status::Ok)
     }))
 }

@@ -38,6 +38,20 @@ pub enum Feedthrough {
     All,
 }
 
+/// Which outputs a change of a variable makes out of date (derived from the table's
+/// [`Feedthrough`] declarations when it is built, so the lazy refresh follows the dependencies the
+/// modelDescription publishes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Stale {
+    /// None: no output depends on the variable at the same point (e.g. an impulse command that
+    /// acts only when the next step or event applies it).
+    Nothing,
+    /// The direct-feedthrough outputs ([`Model::update_feedthrough`]).
+    Feedthrough,
+    /// Every output ([`Model::update_outputs`]): parameters, and variables that are not inputs.
+    All,
+}
+
 /// Getter of a Real variable: component `usize` of the quantity.
 pub type GetReal<M> = fn(&M, usize) -> f64;
 /// Setter of a Real variable.
@@ -93,6 +107,8 @@ pub struct Variable<M> {
     pub nominal: Option<f64>,
     /// Type, unit, range and accessors.
     pub kind: Kind<M>,
+    /// What setting this variable makes out of date (set by [`Table::build`]).
+    pub on_set: Stale,
 }
 
 impl<M> Variable<M> {
@@ -174,8 +190,16 @@ pub trait Model: Sized + Send + 'static {
     ) -> Result<(), ModelError>;
     /// Advances from t to t + h with the current inputs; the outputs of t are current when it is called.
     fn do_step(&mut self, t: f64, h: f64, log: &dyn Logger) -> Result<(), ModelError>;
-    /// Recomputes outputs after inputs or the state changed (called lazily before a get).
+    /// Recomputes outputs after parameters or the state changed (called lazily before a get, at
+    /// most once per change).
     fn update_outputs(&mut self) {}
+    /// Recomputes the direct-feedthrough outputs after an input they depend on changed (called
+    /// lazily before a get instead of [`Model::update_outputs`] when only such inputs changed
+    /// since the last full update); must leave every output as `update_outputs` would. Default:
+    /// all of them.
+    fn update_feedthrough(&mut self) {
+        self.update_outputs()
+    }
     /// Event mode at the current time: acts on the discrete inputs and events due now (the
     /// outputs are current when it is called).
     fn update_discrete_states(&mut self, _log: &dyn Logger) -> Result<DiscreteUpdate, ModelError> {
@@ -237,8 +261,27 @@ impl<M> Default for Table<M> {
 }
 
 impl<M> Table<M> {
-    /// The finished table.
-    pub fn build(self) -> Vec<Variable<M>> {
+    /// The finished table, with [`Variable::on_set`] derived from the feedthrough declarations:
+    /// an input no variable depends on (by name or through [`Feedthrough::All`]) makes nothing
+    /// stale, one that some depend on the feedthrough outputs, anything else every output.
+    pub fn build(mut self) -> Vec<Variable<M>> {
+        let all = self.vars.iter().any(|v| v.feedthrough == Feedthrough::All);
+        let named: Vec<&'static str> = self
+            .vars
+            .iter()
+            .flat_map(|v| match v.feedthrough {
+                Feedthrough::Inputs(names) => names,
+                _ => &[],
+            })
+            .copied()
+            .collect();
+        for v in &mut self.vars {
+            v.on_set = match v.causality {
+                Causality::Input if all || named.contains(&v.name.as_str()) => Stale::Feedthrough,
+                Causality::Input => Stale::Nothing,
+                _ => Stale::All,
+            };
+        }
         self.vars
     }
 
@@ -260,6 +303,7 @@ impl<M> Table<M> {
             derivative_of: None,
             nominal: None,
             kind,
+            on_set: Stale::All,
         });
     }
 

@@ -3,7 +3,7 @@
 
 use super::bytes::{ByteReader, ByteWriter};
 use super::log::Logger;
-use super::model::{BaseType, Causality, DiscreteUpdate, Kind, Model, Variable};
+use super::model::{BaseType, Causality, DiscreteUpdate, Kind, Model, Stale, Variable};
 use super::status::ModelError;
 use std::sync::Arc;
 
@@ -97,83 +97,121 @@ pub struct ModelSlave<M: Model> {
     vars: &'static [Variable<M>],
     /// The modelDescriptions' GUID (stamped into every state; computed once per model).
     guid: Arc<str>,
-    outputs_stale: bool,
+    /// Which outputs changed since the last refresh (the largest [`Variable::on_set`] of what
+    /// was set; every output after a step, an event or a state change).
+    stale: Stale,
     prepared: bool,
+}
+
+/// The error of a value reference that is out of range or of another type (off the hot path).
+#[cold]
+#[inline(never)]
+fn bad_reference<M>(vars: &[Variable<M>], vr: u32, ty: BaseType) -> ModelError {
+    match vars.get(vr as usize) {
+        None => format!("unknown value reference {vr}").into(),
+        Some(v) => format!("value reference {vr} ({}) is a {:?}, not a {ty:?}", v.name, v.base_type()).into(),
+    }
+}
+
+/// Why `v` cannot be set in `scope` (off the hot path; only called when it cannot).
+#[cold]
+#[inline(never)]
+fn not_settable<M>(v: &Variable<M>, scope: SetScope) -> ModelError {
+    match (v.causality, scope) {
+        (Causality::Output, _) => format!("{} is an output and cannot be set", v.name).into(),
+        (Causality::Local, _) => {
+            format!("{} is a local variable of the model and cannot be set", v.name).into()
+        }
+        (Causality::Input, SetScope::ContinuousInputs) if v.discrete => {
+            format!("{} is a discrete input: set it in event mode, not in continuous-time mode", v.name)
+                .into()
+        }
+        (Causality::Parameter, SetScope::InputsOnly | SetScope::ContinuousInputs) => {
+            format!("{} is a fixed parameter and cannot be set after initialization", v.name).into()
+        }
+        _ => format!("{} cannot be set", v.name).into(),
+    }
+}
+
+/// A non-finite value given for `v` (off the hot path).
+#[cold]
+#[inline(never)]
+fn refused<M>(v: &Variable<M>, value: f64) -> ModelError {
+    format!("{} = {value} refused: not a finite number", v.name).into()
+}
+
+/// A non-finite value computed for `v` (off the hot path).
+#[cold]
+#[inline(never)]
+fn non_finite_output<M>(v: &Variable<M>, value: f64) -> ModelError {
+    non_finite(&v.name, value)
+}
+
+/// Whether `v` may be set in `scope`: parameters before the end of initialization, inputs
+/// always except discrete ones in continuous-time mode; outputs and locals never.
+#[inline]
+fn settable<M>(v: &Variable<M>, scope: SetScope) -> bool {
+    match v.causality {
+        Causality::Input => !(v.discrete && scope == SetScope::ContinuousInputs),
+        Causality::Parameter => scope == SetScope::ParametersAndInputs,
+        Causality::Output | Causality::Local => false,
+    }
 }
 
 impl<M: Model> ModelSlave<M> {
     /// A fresh instance at the default values.
     pub fn new(guid: Arc<str>) -> Self {
-        Self { model: M::new(), vars: M::variables(), guid, outputs_stale: true, prepared: false }
+        Self { model: M::new(), vars: M::variables(), guid, stale: Stale::All, prepared: false }
     }
 
-    fn var(&self, vr: u32, ty: BaseType) -> Result<&'static Variable<M>, ModelError> {
-        let v = self.vars.get(vr as usize).ok_or_else(|| format!("unknown value reference {vr}"))?;
-        if v.base_type() != ty {
-            return Err(
-                format!("value reference {vr} ({}) is a {:?}, not a {ty:?}", v.name, v.base_type()).into()
-            );
-        }
-        Ok(v)
-    }
-
-    fn check_settable(v: &Variable<M>, scope: SetScope) -> Result<(), ModelError> {
-        match (v.causality, scope) {
-            (Causality::Output, _) => Err(format!("{} is an output and cannot be set", v.name).into()),
-            (Causality::Local, _) => {
-                Err(format!("{} is a local variable of the model and cannot be set", v.name).into())
-            }
-            (Causality::Input, SetScope::ContinuousInputs) if v.discrete => Err(format!(
-                "{} is a discrete input: set it in event mode, not in continuous-time mode",
-                v.name
-            )
-            .into()),
-            (Causality::Parameter, SetScope::InputsOnly | SetScope::ContinuousInputs) => {
-                Err(format!("{} is a fixed parameter and cannot be set after initialization", v.name).into())
-            }
-            _ => Ok(()),
-        }
-    }
-
+    /// Brings the outputs up to date: all of them after a step or state change, the
+    /// feedthrough ones after an input change they depend on, nothing otherwise.
     fn refresh(&mut self) {
-        if self.outputs_stale {
-            self.model.update_outputs();
-            self.outputs_stale = false;
+        match std::mem::replace(&mut self.stale, Stale::Nothing) {
+            Stale::All => self.model.update_outputs(),
+            Stale::Feedthrough => self.model.update_feedthrough(),
+            Stale::Nothing => {}
         }
     }
 
-    fn mark_set(&mut self, v: &Variable<M>) {
-        self.outputs_stale = true;
-        if v.causality == Causality::Parameter {
+    /// Sets `values` one by one, each value reference looked up and checked once (range, type,
+    /// causality in `scope`, then `set`'s own checks); what was set before an error stays set
+    /// and is marked, as after an error the importer must treat the values as undefined.
+    fn set_each<T: Copy>(
+        &mut self,
+        vrs: &[u32],
+        values: &[T],
+        ty: BaseType,
+        scope: SetScope,
+        mut set: impl FnMut(&mut M, &'static Variable<M>, T) -> Result<(), ModelError>,
+    ) -> Result<(), ModelError> {
+        let vars = self.vars;
+        let (mut stale, mut parameter) = (Stale::Nothing, false);
+        let mut result = Ok(());
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let v = match vars.get(vr as usize) {
+                Some(v) if v.base_type() == ty => v,
+                _ => {
+                    result = Err(bad_reference(vars, vr, ty));
+                    break;
+                }
+            };
+            if !settable(v, scope) {
+                result = Err(not_settable(v, scope));
+                break;
+            }
+            if let Err(e) = set(&mut self.model, v, x) {
+                result = Err(e);
+                break;
+            }
+            stale = stale.max(v.on_set);
+            parameter |= v.causality == Causality::Parameter;
+        }
+        self.stale = self.stale.max(stale);
+        if parameter {
             self.prepared = false;
         }
-    }
-
-    fn set_real(&mut self, vr: u32, value: f64, scope: SetScope) -> Result<(), ModelError> {
-        let v = self.var(vr, BaseType::Real)?;
-        Self::check_settable(v, scope)?;
-        if !value.is_finite() {
-            return Err(format!("{} = {value} refused: not a finite number", v.name).into());
-        }
-        match v.kind {
-            Kind::Real { set: Some(set), index, .. } => set(&mut self.model, index, value),
-            _ => return Err(format!("{} cannot be set", v.name).into()),
-        }
-        self.mark_set(v);
-        Ok(())
-    }
-
-    fn set_int(&mut self, vr: u32, value: i64, ty: BaseType, scope: SetScope) -> Result<(), ModelError> {
-        let v = self.var(vr, ty)?;
-        Self::check_settable(v, scope)?;
-        match v.kind {
-            Kind::Integer { set: Some(set), .. } | Kind::Boolean { set: Some(set), .. } => {
-                set(&mut self.model, value)
-            }
-            _ => return Err(format!("{} cannot be set", v.name).into()),
-        }
-        self.mark_set(v);
-        Ok(())
+        result
     }
 }
 
@@ -193,33 +231,39 @@ impl<M: Model> Slave for ModelSlave<M> {
     /// A value the model could not compute (NaN or infinite) is an error, never an OK result.
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), ModelError> {
         self.refresh();
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            let v = self.var(*vr, BaseType::Real)?;
-            match v.kind {
-                Kind::Real { get, index, .. } => *o = get(&self.model, index),
-                _ => unreachable!("type checked"),
+        let (vars, model) = (self.vars, &self.model);
+        for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
+            let Some(v @ Variable { kind: Kind::Real { get, index, .. }, .. }) = vars.get(vr as usize) else {
+                return Err(bad_reference(vars, vr, BaseType::Real));
+            };
+            let x = get(model, *index);
+            if !x.is_finite() {
+                return Err(non_finite_output(v, x));
             }
-            if !o.is_finite() {
-                return Err(non_finite(&v.name, *o));
-            }
+            *o = x;
         }
         Ok(())
     }
 
     fn set_reals(&mut self, vrs: &[u32], values: &[f64], scope: SetScope) -> Result<(), ModelError> {
-        for (vr, v) in vrs.iter().zip(values) {
-            self.set_real(*vr, *v, scope)?;
-        }
-        Ok(())
+        self.set_each(vrs, values, BaseType::Real, scope, |m, v, x| match v.kind {
+            Kind::Real { set: Some(set), index, .. } if x.is_finite() => {
+                set(m, index, x);
+                Ok(())
+            }
+            Kind::Real { set: Some(_), .. } => Err(refused(v, x)),
+            _ => Err(not_settable(v, scope)),
+        })
     }
 
     fn get_ints(&mut self, vrs: &[u32], out: &mut [i64], ty: BaseType) -> Result<(), ModelError> {
         self.refresh();
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match self.var(*vr, ty)?.kind {
-                Kind::Integer { get, .. } | Kind::Boolean { get, .. } => *o = get(&self.model),
-                _ => unreachable!("type checked"),
-            }
+        let (vars, model) = (self.vars, &self.model);
+        for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
+            *o = match vars.get(vr as usize).map(|v| (v.base_type(), &v.kind)) {
+                Some((t, Kind::Integer { get, .. } | Kind::Boolean { get, .. })) if t == ty => get(model),
+                _ => return Err(bad_reference(vars, vr, ty)),
+            };
         }
         Ok(())
     }
@@ -231,10 +275,13 @@ impl<M: Model> Slave for ModelSlave<M> {
         ty: BaseType,
         scope: SetScope,
     ) -> Result<(), ModelError> {
-        for (vr, v) in vrs.iter().zip(values) {
-            self.set_int(*vr, *v, ty, scope)?;
-        }
-        Ok(())
+        self.set_each(vrs, values, ty, scope, |m, v, x| match v.kind {
+            Kind::Integer { set: Some(set), .. } | Kind::Boolean { set: Some(set), .. } => {
+                set(m, x);
+                Ok(())
+            }
+            _ => Err(not_settable(v, scope)),
+        })
     }
 
     fn initialize(
@@ -246,7 +293,7 @@ impl<M: Model> Slave for ModelSlave<M> {
         if !self.prepared {
             self.model.initialize(start_time, stop_time, log)?;
             self.prepared = true;
-            self.outputs_stale = true;
+            self.stale = Stale::All;
         }
         Ok(())
     }
@@ -254,13 +301,13 @@ impl<M: Model> Slave for ModelSlave<M> {
     fn do_step(&mut self, t: f64, h: f64, log: &dyn Logger) -> Result<(), ModelError> {
         // Models act on the outputs of this point (e.g. the commanded impulse): make them current.
         self.refresh();
-        self.outputs_stale = true;
+        self.stale = Stale::All;
         self.model.do_step(t, h, log)
     }
 
     fn update_discrete_states(&mut self, log: &dyn Logger) -> Result<DiscreteUpdate, ModelError> {
         self.refresh();
-        self.outputs_stale = true;
+        self.stale = Stale::All;
         self.model.update_discrete_states(log)
     }
 
@@ -279,12 +326,12 @@ impl<M: Model> Slave for ModelSlave<M> {
     }
 
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
-        self.outputs_stale = true;
+        self.stale = Stale::All;
         self.model.set_continuous_states(x)
     }
 
     fn set_time(&mut self, t: f64) -> Result<(), ModelError> {
-        self.outputs_stale = true;
+        self.stale = Stale::All;
         self.model.set_time(t)
     }
 

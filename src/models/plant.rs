@@ -13,7 +13,7 @@ use crate::fmi::model::{Causality, DefaultExperiment, DiscreteUpdate, Feedthroug
 use crate::fmi::status::ModelError;
 use crate::plant::dynamics::{EarthRotation, Field, FieldModel, Forces, State};
 use crate::plant::integrator::Integrator;
-use crate::plant::{Plant, PlantInputs};
+use crate::plant::{Actuator, Plant, PlantInputs};
 use nalgebra::Vector3;
 use std::sync::OnceLock;
 
@@ -62,6 +62,10 @@ pub struct PlantParams {
     pub rel_tol: f64,
     /// DOP853 absolute tolerance [m, m/s].
     pub abs_tol: f64,
+    /// Thruster magnitude error: applied Δv = impulse_scale × commanded dv (1: exact).
+    pub impulse_scale: f64,
+    /// Charge-control error: acting specific charge = charge_scale × commanded q_m (1: exact).
+    pub charge_scale: f64,
 }
 
 impl Default for PlantParams {
@@ -89,6 +93,8 @@ impl Default for PlantParams {
             rk4_step: 0.1,
             rel_tol: 1e-12,
             abs_tol: 1e-6,
+            impulse_scale: 1.0,
+            charge_scale: 1.0,
         }
     }
 }
@@ -113,6 +119,13 @@ impl PlantParams {
             if !(ok && v.is_finite()) {
                 let bound = if name == "rk4_step" { "at least 1e-6 s" } else { "positive" };
                 return Err(format!("{name} = {v:?} must be {bound} and finite"));
+            }
+        }
+        for (name, v) in [("impulse_scale", self.impulse_scale), ("charge_scale", self.charge_scale)] {
+            if !(v > 0.0 && v <= MAX_ACTUATOR_SCALE) {
+                return Err(format!(
+                    "{name} = {v:?} must be positive, finite and at most {MAX_ACTUATOR_SCALE:?} (a factor on the commanded value; 1 = exact)"
+                ));
             }
         }
         for (name, v) in [("rho0", &self.rho0), ("rhodot0", &self.rho_dot0)] {
@@ -198,6 +211,11 @@ impl PlantParams {
         })
     }
 
+    /// The actuator errors these parameters describe.
+    pub fn actuator(&self) -> Actuator {
+        Actuator { impulse_scale: self.impulse_scale, charge_scale: self.charge_scale }
+    }
+
     /// The integrator these parameters describe.
     pub fn integrator(&self) -> Integrator {
         if self.integrator == 1 {
@@ -211,16 +229,19 @@ impl PlantParams {
     /// for an invalid field selection; call [`Self::validate`] first for the other checks).
     pub fn build(&self, t0: f64) -> Result<Plant, String> {
         let forces = self.forces()?;
-        Ok(if self.chief_mean {
+        let mut plant = if self.chief_mean {
             let (r, v) = mean_elements::state_from_mean(&self.chief.nonsingular(), &self.gravity);
             Plant::from_chief_state(forces, self.integrator(), t0, (&r, &v), &self.rho0, &self.rho_dot0)
         } else {
             Plant::new(forces, self.integrator(), t0, &self.chief.elements(), &self.rho0, &self.rho_dot0)
-        })
+        };
+        plant.actuator = self.actuator();
+        Ok(plant)
     }
 }
 
-/// Output values, refreshed after every step and input change.
+/// Output values: all refreshed once after a step or a state change, `f_l` alone after q_m
+/// changed (from the cached `v_rel` and `b`; the other outputs do not depend on the inputs).
 #[derive(Clone, Copy, Debug, Default)]
 struct Outputs {
     rho: Vector3<f64>,
@@ -230,6 +251,8 @@ struct Outputs {
     r_d: Vector3<f64>,
     v_d: Vector3<f64>,
     b: Vector3<f64>,
+    /// Deputy velocity relative to the co-rotating field, v_rel = v_d - ω_E × r_d (for f_l).
+    v_rel: Vector3<f64>,
     f_l: Vector3<f64>,
     /// |r_c| - R_e and |r_d| - R_e: the event indicators of an impact.
     altitude: [f64; 2],
@@ -248,6 +271,9 @@ pub struct PlantModel {
     warned: [bool; 2],
 }
 
+/// Largest impulse_scale and charge_scale accepted: an order of magnitude, far beyond any
+/// actuator error a dispersion study means.
+pub const MAX_ACTUATOR_SCALE: f64 = 10.0;
 /// Most RK4 substeps one communication step may take (about 2.5 s on one core).
 pub const MAX_RK4_SUBSTEPS: f64 = 1e7;
 /// Specific charges above this warn: ten times the largest the papers' controllers command
@@ -292,7 +318,9 @@ impl PlantModel {
     /// dx/dt at the current time and state (eq. 6a, 7, 9a), the same function RK4 and DOP853
     /// integrate; zero before initialization.
     fn derivative(&self) -> State {
-        self.plant.as_ref().map_or(State::zeros(), |p| p.forces.derivative(p.t, self.u.q_m, &p.x))
+        self.plant
+            .as_ref()
+            .map_or(State::zeros(), |p| p.forces.derivative(p.t, p.actuator.charge(self.u.q_m), &p.x))
     }
 
     /// Chief osculating [a, e, i, Ω, ω, θ], computed on demand (few masters read them).
@@ -324,8 +352,8 @@ fn table() -> Vec<Variable<PlantModel>> {
         .real_param("rk4_step", "s", "Maximum RK4 step; each communication step is cut into equal substeps no longer than this", None, None, |m, _| m.p.rk4_step, |m, _, v| m.p.rk4_step = v)
         .real_param("rel_tol", "1", "DOP853 relative tolerance", None, None, |m, _| m.p.rel_tol, |m, _, v| m.p.rel_tol = v)
         .real_param("abs_tol", "1", "DOP853 absolute tolerance (applies to m and m/s state components)", None, None, |m, _| m.p.abs_tol, |m, _, v| m.p.abs_tol = v)
-        .real("q_m", "C/kg", "Deputy specific charge q/m, held constant over the communication step", Input, |m, _| m.u.q_m, Some(|m, _, v| m.u.q_m = v))
-        .real_vec3("dv", "m/s", "Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange)", Input, true, |m, k| m.u.dv_hill[k], Some(|m, k, v| m.u.dv_hill[k] = v))
+        .real("q_m", "C/kg", "Deputy specific charge q/m, held constant over the communication step (the charge acting is charge_scale q_m)", Input, |m, _| m.u.q_m, Some(|m, _, v| m.u.q_m = v))
+        .real_vec3("dv", "m/s", "Impulse delta-v in the chief's Hill frame, applied (times impulse_scale) once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange)", Input, true, |m, k| m.u.dv_hill[k], Some(|m, k, v| m.u.dv_hill[k] = v))
         .integer("impulse_count", "Impulse counter: when it differs from its value at the last applied impulse (0 before the first), dv is applied once, at the start of the next step (co-simulation) or in event mode (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates)", Input, None, None, |m| m.u.impulse_count, Some(|m, v| m.u.impulse_count = v))
         .real_vec3("rho", "m", "Deputy position relative to the chief, Hill frame (eq. 5a)", Output, false, |m, k| m.out.rho[k], None)
         .real_vec3("rhodot", "m/s", "Deputy velocity relative to the chief, Hill frame (eq. 5b)", Output, false, |m, k| m.out.rho_dot[k], None)
@@ -342,9 +370,9 @@ fn table() -> Vec<Variable<PlantModel>> {
         .real("chief_osc_argp", "rad", "Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)", Output, |m, _| m.osculating()[4], None)
         .real("chief_true_anomaly", "rad", "Chief osculating true anomaly", Output, |m, _| m.osculating()[5], None)
         .real_vec3("B", "T", "Geomagnetic field at the deputy, ECI (the model of field_model)", Output, false, |m, k| m.out.b[k], None)
-        .real_vec3("f_L", "m/s2", "Lorentz acceleration on the deputy for the current q_m, ECI", Output, false, |m, k| m.out.f_l[k], None)
+        .real_vec3("f_L", "m/s2", "Lorentz acceleration on the deputy for the current effective specific charge charge_scale q_m, ECI", Output, false, |m, k| m.out.f_l[k], None)
         .feedthrough(3, Feedthrough::Inputs(&["q_m"]))
-        .real("dv_total", "m/s", "Sum of the magnitudes of the impulses applied so far", Output, |m, _| m.plant.as_ref().map_or(0.0, |p| p.dv_total), None)
+        .real("dv_total", "m/s", "Sum of the magnitudes of the impulses applied so far (each impulse_scale times the commanded dv)", Output, |m, _| m.plant.as_ref().map_or(0.0, |p| p.dv_total), None)
         .discrete(1)
         .integer("impulses_applied", "Number of impulses applied so far", Output, None, None, |m| m.plant.as_ref().map_or(0, |p| p.impulses_applied), None)
         .real("altitude_chief", "m", "Chief distance above the sphere of radius R_e, |r_c| - R_e (event indicator: impact at 0)", Output, |m, _| m.out.altitude[0], None)
@@ -361,7 +389,10 @@ fn table() -> Vec<Variable<PlantModel>> {
         .derivatives_of(3, "rho_eci_")
         .real_vec3("der(rhodot_eci)", "m/s2", "Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a)", Local, false, |m, k| m.derivative()[9 + k], None)
         .derivatives_of(3, "rhodot_eci_")
-        .feedthrough(3, Feedthrough::Inputs(&["q_m"]));
+        .feedthrough(3, Feedthrough::Inputs(&["q_m"]))
+        // Appended after every other variable so that the value references above stay as they were.
+        .real_param("impulse_scale", "1", "Thruster magnitude error (Monte Carlo dispersions): the applied impulse is impulse_scale times the commanded dv (0 < impulse_scale <= 10; 1 = exact)", None, Some(MAX_ACTUATOR_SCALE), |m, _| m.p.impulse_scale, |m, _, v| m.p.impulse_scale = v)
+        .real_param("charge_scale", "1", "Charge-control error (Monte Carlo dispersions): the specific charge acting in the Lorentz force (eq. 9a; f_L_*, der(rhodot_eci_*)) is charge_scale times the commanded q_m (0 < charge_scale <= 10; 1 = exact)", None, Some(MAX_ACTUATOR_SCALE), |m, _| m.p.charge_scale, |m, _, v| m.p.charge_scale = v);
     t.build()
 }
 
@@ -442,10 +473,11 @@ impl Model for PlantModel {
         let jumped = plant.apply_commanded_impulse(&u);
         if jumped {
             log.event(&format!(
-                "impulse {} applied at t = {} s: dv = {:?} m/s (Hill)",
+                "impulse {} applied at t = {} s: dv = {:?} m/s (Hill) times impulse_scale = {:?}",
                 plant.impulses_applied,
                 plant.t,
-                u.dv_hill.as_slice()
+                u.dv_hill.as_slice(),
+                plant.actuator.impulse_scale
             ));
         }
         let (t, mut z) = (plant.t, [0.0; 2]);
@@ -504,11 +536,24 @@ impl Model for PlantModel {
         let (r_d, v_d) = p.deputy();
         let b = p.field_at_deputy();
         let v_rel = lorentz::relative_velocity(&p.forces.field.omega_vec(), &r_d, &v_d);
-        let f_l =
-            if p.forces.lorentz { lorentz::acceleration(self.u.q_m, &v_rel, &b) } else { Vector3::zeros() };
         let r_e = p.forces.gravity.r_e;
         let altitude = [r_c.norm() - r_e, r_d.norm() - r_e];
-        self.out = Outputs { rho, rho_dot, r_c, v_c, r_d, v_d, b, f_l, altitude };
+        let f_l = Vector3::zeros();
+        self.out = Outputs { rho, rho_dot, r_c, v_c, r_d, v_d, b, v_rel, f_l, altitude };
+        self.update_feedthrough();
+    }
+
+    /// f_L, the only output that depends on an input (q_m), from the field and relative
+    /// velocity of the last full update: the same operations as before the split, so the
+    /// same bits.
+    fn update_feedthrough(&mut self) {
+        let Some(p) = &self.plant else { return };
+        let (b, v_rel) = (&self.out.b, &self.out.v_rel);
+        self.out.f_l = if p.forces.lorentz {
+            lorentz::acceleration(p.actuator.charge(self.u.q_m), v_rel, b)
+        } else {
+            Vector3::zeros()
+        };
     }
 
     fn save_internal(&self, w: &mut ByteWriter) {

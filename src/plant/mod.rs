@@ -22,6 +22,35 @@ pub struct PlantInputs {
     pub impulse_count: i64,
 }
 
+/// Actuator errors (for Monte Carlo dispersions): the factors between what is commanded and what
+/// acts. Exactly 1 (the default) leaves every command as it is, bit for bit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Actuator {
+    /// Applied Δv = `impulse_scale` × commanded Δv (a thruster magnitude error).
+    pub impulse_scale: f64,
+    /// Specific charge acting in the Lorentz force = `charge_scale` × commanded q̂ (a
+    /// charge-control error).
+    pub charge_scale: f64,
+}
+
+impl Default for Actuator {
+    fn default() -> Self {
+        Self { impulse_scale: 1.0, charge_scale: 1.0 }
+    }
+}
+
+impl Actuator {
+    /// The specific charge that acts for a commanded `q_m` [C/kg].
+    pub fn charge(&self, q_m: f64) -> f64 {
+        self.charge_scale * q_m
+    }
+
+    /// The Δv applied for a commanded `dv` [m/s].
+    pub fn impulse(&self, dv: &Vector3<f64>) -> Vector3<f64> {
+        self.impulse_scale * dv
+    }
+}
+
 /// The propagated formation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plant {
@@ -41,6 +70,8 @@ pub struct Plant {
     pub last_impulse_count: i64,
     /// Step-size memory of the adaptive integrator.
     pub memory: AdaptiveMemory,
+    /// Actuator errors between the commanded inputs and what acts.
+    pub actuator: Actuator,
 }
 
 impl Plant {
@@ -79,6 +110,7 @@ impl Plant {
             impulses_applied: 0,
             last_impulse_count: 0,
             memory: AdaptiveMemory::default(),
+            actuator: Actuator::default(),
         }
     }
 
@@ -122,26 +154,27 @@ impl Plant {
         self.impulses_applied += 1;
     }
 
-    /// The impulse rule: applies the commanded Δv if `impulse_count` changed since the last one
-    /// applied (so a held or repeated input is applied once). True when it was applied.
+    /// The impulse rule: applies the commanded Δv, scaled by the actuator's `impulse_scale`, if
+    /// `impulse_count` changed since the last one applied (so a held or repeated input is
+    /// applied once). True when it was applied.
     pub fn apply_commanded_impulse(&mut self, inputs: &PlantInputs) -> bool {
         if inputs.impulse_count == self.last_impulse_count {
             return false;
         }
-        self.apply_impulse(&inputs.dv_hill);
+        self.apply_impulse(&self.actuator.impulse(&inputs.dv_hill));
         self.last_impulse_count = inputs.impulse_count;
         true
     }
 
     /// One communication step [t, t + h]: first the commanded impulse (impulse rule), then the
-    /// integration with q̂ held constant.
+    /// integration with the acting specific charge (the actuator's scale × q̂) held constant.
     pub fn step(&mut self, inputs: &PlantInputs, h: f64) -> Result<(), String> {
         self.apply_commanded_impulse(inputs);
         self.x = integrator::advance(
             &self.forces,
             &self.integrator,
             &mut self.memory,
-            inputs.q_m,
+            self.actuator.charge(inputs.q_m),
             self.t,
             &self.x,
             h,

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="FormationPlant" instantiationToken="{6962fe22-e404-b39e-17e9-924973fd6a27}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" author="The lorentz_formation contributors" version="0.1.0" copyright="Copyright (c) 2026 The lorentz_formation contributors" license="MIT OR Apache-2.0" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="FormationPlant" instantiationToken="{b94fedb3-5e6f-4a3d-521b-05c9771af0fa}" description="Chief and charged deputy in Earth orbit (ECI): two-body + J2 gravity, geomagnetic Lorentz force on the deputy (tilted dipole co-rotating with the Earth), impulsive delta-v" author="The lorentz_formation contributors" version="0.1.0" copyright="Copyright (c) 2026 The lorentz_formation contributors" license="MIT OR Apache-2.0" generationTool="lorentz_formation 0.1.0" variableNamingConvention="flat">
   <ModelExchange modelIdentifier="FormationPlant" needsCompletedIntegratorStep="false" canGetAndSetFMUState="true" canSerializeFMUState="true"/>
   <CoSimulation modelIdentifier="FormationPlant" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="true" canSerializeFMUState="true" hasEventMode="true" mightReturnEarlyFromDoStep="true"/>
   <UnitDefinitions>
@@ -25,7 +25,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="5944.0" stepSize="1.0"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="89" description="Simulation time" causality="independent" variability="continuous" unit="s"/>
+    <Float64 name="time" valueReference="91" description="Simulation time" causality="independent" variability="continuous" unit="s"/>
     <Float64 name="chief_a" valueReference="0" description="Chief initial semimajor axis" causality="parameter" variability="fixed" initial="exact" unit="m" start="7092000.0"/>
     <Float64 name="chief_e" valueReference="1" description="Chief initial eccentricity (0 &lt;= e &lt; 1)" causality="parameter" variability="fixed" initial="exact" unit="1" min="0.0" max="0.9999999999999999" start="0.1"/>
     <Float64 name="chief_i" valueReference="2" description="Chief initial inclination" causality="parameter" variability="fixed" initial="exact" unit="rad" displayUnit="deg" min="0.0" max="3.141592653589793" start="0.0"/>
@@ -58,10 +58,10 @@
     <Float64 name="rk4_step" valueReference="29" description="Maximum RK4 step; each communication step is cut into equal substeps no longer than this" causality="parameter" variability="fixed" initial="exact" unit="s" start="0.1"/>
     <Float64 name="rel_tol" valueReference="30" description="DOP853 relative tolerance" causality="parameter" variability="fixed" initial="exact" unit="1" start="1e-12"/>
     <Float64 name="abs_tol" valueReference="31" description="DOP853 absolute tolerance (applies to m and m/s state components)" causality="parameter" variability="fixed" initial="exact" unit="1" start="1e-6"/>
-    <Float64 name="q_m" valueReference="32" description="Deputy specific charge q/m, held constant over the communication step" causality="input" variability="continuous" unit="C/kg" start="0.0"/>
-    <Float64 name="dv_x" valueReference="33" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), x component" causality="input" variability="discrete" unit="m/s" start="0.0"/>
-    <Float64 name="dv_y" valueReference="34" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), y component" causality="input" variability="discrete" unit="m/s" start="0.0"/>
-    <Float64 name="dv_z" valueReference="35" description="Impulse delta-v in the chief's Hill frame, applied once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), z component" causality="input" variability="discrete" unit="m/s" start="0.0"/>
+    <Float64 name="q_m" valueReference="32" description="Deputy specific charge q/m, held constant over the communication step (the charge acting is charge_scale q_m)" causality="input" variability="continuous" unit="C/kg" start="0.0"/>
+    <Float64 name="dv_x" valueReference="33" description="Impulse delta-v in the chief's Hill frame, applied (times impulse_scale) once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), x component" causality="input" variability="discrete" unit="m/s" start="0.0"/>
+    <Float64 name="dv_y" valueReference="34" description="Impulse delta-v in the chief's Hill frame, applied (times impulse_scale) once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), y component" causality="input" variability="discrete" unit="m/s" start="0.0"/>
+    <Float64 name="dv_z" valueReference="35" description="Impulse delta-v in the chief's Hill frame, applied (times impulse_scale) once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange), z component" causality="input" variability="discrete" unit="m/s" start="0.0"/>
     <Int64 name="impulse_count" valueReference="36" description="Impulse counter: when it differs from its value at the last applied impulse (0 before the first), dv is applied once, at the start of the next step (co-simulation) or in event mode (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates)" causality="input" variability="discrete" start="0"/>
     <Float64 name="rho_x" valueReference="37" description="Deputy position relative to the chief, Hill frame (eq. 5a), x component" causality="output" variability="continuous" initial="calculated" unit="m"/>
     <Float64 name="rho_y" valueReference="38" description="Deputy position relative to the chief, Hill frame (eq. 5a), y component" causality="output" variability="continuous" initial="calculated" unit="m"/>
@@ -90,10 +90,10 @@
     <Float64 name="B_x" valueReference="61" description="Geomagnetic field at the deputy, ECI (the model of field_model), x component" causality="output" variability="continuous" initial="calculated" unit="T"/>
     <Float64 name="B_y" valueReference="62" description="Geomagnetic field at the deputy, ECI (the model of field_model), y component" causality="output" variability="continuous" initial="calculated" unit="T"/>
     <Float64 name="B_z" valueReference="63" description="Geomagnetic field at the deputy, ECI (the model of field_model), z component" causality="output" variability="continuous" initial="calculated" unit="T"/>
-    <Float64 name="f_L_x" valueReference="64" description="Lorentz acceleration on the deputy for the current q_m, ECI, x component" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
-    <Float64 name="f_L_y" valueReference="65" description="Lorentz acceleration on the deputy for the current q_m, ECI, y component" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
-    <Float64 name="f_L_z" valueReference="66" description="Lorentz acceleration on the deputy for the current q_m, ECI, z component" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
-    <Float64 name="dv_total" valueReference="67" description="Sum of the magnitudes of the impulses applied so far" causality="output" variability="discrete" initial="calculated" unit="m/s"/>
+    <Float64 name="f_L_x" valueReference="64" description="Lorentz acceleration on the deputy for the current effective specific charge charge_scale q_m, ECI, x component" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
+    <Float64 name="f_L_y" valueReference="65" description="Lorentz acceleration on the deputy for the current effective specific charge charge_scale q_m, ECI, y component" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
+    <Float64 name="f_L_z" valueReference="66" description="Lorentz acceleration on the deputy for the current effective specific charge charge_scale q_m, ECI, z component" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
+    <Float64 name="dv_total" valueReference="67" description="Sum of the magnitudes of the impulses applied so far (each impulse_scale times the commanded dv)" causality="output" variability="discrete" initial="calculated" unit="m/s"/>
     <Int64 name="impulses_applied" valueReference="68" description="Number of impulses applied so far" causality="output" variability="discrete" initial="calculated"/>
     <Float64 name="altitude_chief" valueReference="69" description="Chief distance above the sphere of radius R_e, |r_c| - R_e (event indicator: impact at 0)" causality="output" variability="continuous" initial="calculated" unit="m"/>
     <Float64 name="altitude_deputy" valueReference="70" description="Deputy distance above the sphere of radius R_e, |r_d| - R_e (event indicator: impact at 0)" causality="output" variability="continuous" initial="calculated" unit="m"/>
@@ -115,6 +115,8 @@
     <Float64 name="der(rhodot_eci)_x" valueReference="86" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), x component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="74"/>
     <Float64 name="der(rhodot_eci)_y" valueReference="87" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), y component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="75"/>
     <Float64 name="der(rhodot_eci)_z" valueReference="88" description="Time derivative of rhodot_eci: differential gravity and the Lorentz force (eq. 7, 9a), z component" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="76"/>
+    <Float64 name="impulse_scale" valueReference="89" description="Thruster magnitude error (Monte Carlo dispersions): the applied impulse is impulse_scale times the commanded dv (0 &lt; impulse_scale &lt;= 10; 1 = exact)" causality="parameter" variability="fixed" initial="exact" unit="1" max="10.0" start="1.0"/>
+    <Float64 name="charge_scale" valueReference="90" description="Charge-control error (Monte Carlo dispersions): the specific charge acting in the Lorentz force (eq. 9a; f_L_*, der(rhodot_eci_*)) is charge_scale times the commanded q_m (0 &lt; charge_scale &lt;= 10; 1 = exact)" causality="parameter" variability="fixed" initial="exact" unit="1" max="10.0" start="1.0"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="37" dependencies="43 44 45 46 47 48 71 72 73 74 75 76"/>
@@ -163,58 +165,58 @@
     <ContinuousStateDerivative valueReference="86" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
     <ContinuousStateDerivative valueReference="87" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
     <ContinuousStateDerivative valueReference="88" dependencies="32 43 44 45 46 47 48 71 72 73 74 75 76"/>
-    <InitialUnknown valueReference="37" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="38" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="39" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="40" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="41" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="42" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="43" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="44" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="45" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="46" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="47" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="48" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="49" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="50" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="51" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="52" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="53" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="54" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="55" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="56" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="57" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="58" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="59" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="60" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="61" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="62" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="63" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="64" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
-    <InitialUnknown valueReference="65" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
-    <InitialUnknown valueReference="66" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
-    <InitialUnknown valueReference="67" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="68" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="69" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="70" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="71" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="72" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="73" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="74" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="75" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="76" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="77" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="78" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="79" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="80" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="81" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="82" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="83" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="84" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="85" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31"/>
-    <InitialUnknown valueReference="86" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
-    <InitialUnknown valueReference="87" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
-    <InitialUnknown valueReference="88" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+    <InitialUnknown valueReference="37" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="38" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="39" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="40" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="41" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="42" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="43" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="44" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="45" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="46" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="47" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="48" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="49" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="50" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="51" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="52" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="53" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="54" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="55" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="56" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="57" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="58" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="59" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="60" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="61" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="62" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="63" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="64" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 89 90"/>
+    <InitialUnknown valueReference="65" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 89 90"/>
+    <InitialUnknown valueReference="66" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 89 90"/>
+    <InitialUnknown valueReference="67" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="68" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="69" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="70" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="71" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="72" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="73" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="74" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="75" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="76" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="77" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="78" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="79" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="80" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="81" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="82" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="83" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="84" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="85" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 89 90"/>
+    <InitialUnknown valueReference="86" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 89 90"/>
+    <InitialUnknown valueReference="87" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 89 90"/>
+    <InitialUnknown valueReference="88" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 89 90"/>
     <EventIndicator valueReference="69"/>
     <EventIndicator valueReference="70"/>
   </ModelStructure>
