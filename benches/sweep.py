@@ -38,17 +38,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-BASE = ROOT / "scenarios" / "paper2_sec42_hybrid4_elliptic.toml"
-DISPERSIONS = """
-[dispersions]
-seed = 20261218
-[dispersions.parameters]
-"deputy_offset.x" = { dist = "normal", sigma = 16.666666666666668 }
-"deputy_offset.y" = { dist = "normal", sigma = 16.666666666666668 }
-"deputy_offset.z" = { dist = "normal", sigma = 16.666666666666668 }
-"plant.B0" = { dist = "uniform", low = -0.05, high = 0.05, mode = "scale" }
-"shared.greenwich_angle0" = { dist = "uniform", low = 0.0, high = 6.283185307179586, mode = "set" }
-"""
+#: The default: the packaged Monte Carlo scenario (initial offset, field, Greenwich angle,
+#: actuator and start-phase dispersions around paper 2 Sec. 4.2), 10 orbits at 0.1 s.
+SCENARIO = "montecarlo_sec42_hybrid4_elliptic"
 
 
 def import_package():
@@ -75,8 +67,8 @@ def import_package():
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scenario", type=Path, help="a scenario with [dispersions] (default: paper 2 Sec. 4.2 "
-                    "with initial-offset, field-strength and Greenwich-angle dispersions)")
+    ap.add_argument("--scenario", default=SCENARIO,
+                    help=f"a scenario file with [dispersions], or a packaged scenario's name (default {SCENARIO})")
     ap.add_argument("--orbits", type=float, default=10.0)
     ap.add_argument("--comm-step", type=float, default=0.1)
     ap.add_argument("--runs", type=int, default=12, help="runs on Dask (default 12)")
@@ -93,11 +85,12 @@ def main() -> int:
 
     work = Path(tempfile.mkdtemp(prefix="sweep_bench_"))
     try:
-        scenario = args.scenario or work / "bench.toml"
-        if args.scenario is None:
-            scenario.write_text(BASE.read_text() + DISPERSIONS)
+        try:
+            scenario = lf.scenario(args.scenario)
+        except Exception:
+            scenario = ROOT / "scenarios" / f"{args.scenario}.toml"  # a checkout's (not packaged here)
         opts = Options(scenario=str(scenario), orbits=args.orbits, comm_step=args.comm_step)
-        print(f"package: {source}; binary {lf.binary()}")
+        print(f"package: {source}; binary {lf.binary()}; scenario {scenario}")
         print(f"{args.orbits:g} orbits at {args.comm_step:g} s; load average {os.getloadavg()[0]:.2f} "
               f"on {os.cpu_count()} cores")
 

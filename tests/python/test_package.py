@@ -77,3 +77,21 @@ def test_clear_errors(pkg, tmp_path):
                  tmp_path / "bad", "--set", "plant.no_such_parameter=1", "--quiet", "--no-plots"],
                 cwd=tmp_path, check=False)
     assert p.returncode != 0 and "formation: " in p.stderr
+
+
+def test_sweep_a_packaged_scenario_by_name(pkg, tmp_path):
+    """A packaged scenario with a [dispersions] table sweeps by its name alone (2 short runs)."""
+    import tomllib
+
+    i = info(pkg, tmp_path)
+    dispersed = [name for name in i["scenarios"]
+                 if "dispersions" in tomllib.loads((Path(i["scenario_dir"]) / f"{name}.toml").read_text())]
+    assert dispersed, "no packaged scenario has a [dispersions] table"
+    out = tmp_path / "mc"
+    p = pkg.run(["python", "-m", "lorentz_formation", "sweep", dispersed[0], "--runs", "2", "--orbits", "1",
+                 "--workers", "2", "--out", out], cwd=tmp_path)
+    assert "2 runs: 2 ok, 0 failed" in p.stdout, p.stdout + p.stderr
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(out / "runs.parquet").to_pylist()
+    assert [r["run"] for r in table] == [0, 1] and table[0]["rms_position"] != table[1]["rms_position"]
