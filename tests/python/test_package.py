@@ -8,6 +8,8 @@ import json
 import zipfile
 from pathlib import Path
 
+import pytest
+
 SCENARIO = "paper2_sec42_hybrid4_elliptic"
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -80,7 +82,8 @@ def test_clear_errors(pkg, tmp_path):
 
 
 def test_sweep_a_packaged_scenario_by_name(pkg, tmp_path):
-    """A packaged scenario with a [dispersions] table sweeps by its name alone (2 short runs)."""
+    """A packaged scenario with a [dispersions] table sweeps by its name alone (2 short runs),
+    keeping the trajectories as Parquet."""
     import tomllib
 
     i = info(pkg, tmp_path)
@@ -89,9 +92,17 @@ def test_sweep_a_packaged_scenario_by_name(pkg, tmp_path):
     assert dispersed, "no packaged scenario has a [dispersions] table"
     out = tmp_path / "mc"
     p = pkg.run(["python", "-m", "lorentz_formation", "sweep", dispersed[0], "--runs", "2", "--orbits", "1",
-                 "--workers", "2", "--out", out], cwd=tmp_path)
+                 "--workers", "2", "--out", out, "--trajectories", "--output-every", "60"], cwd=tmp_path)
     assert "2 runs: 2 ok, 0 failed" in p.stdout, p.stdout + p.stderr
     import pyarrow.parquet as pq
 
     table = pq.read_table(out / "runs.parquet").to_pylist()
     assert [r["run"] for r in table] == [0, 1] and table[0]["rms_position"] != table[1]["rms_position"]
+    for k, row in enumerate(table):
+        run = out / "runs" / f"run_{k}"
+        assert not (run / "trajectory.csv").exists()
+        traj = pq.read_table(run / "trajectory.parquet")
+        assert traj.column_names == ["t", "rho_x", "rho_y", "rho_z", "rhodot_x", "rhodot_y", "rhodot_z",
+                                     "e_x", "e_y", "e_z", "e_vx", "e_vy", "e_vz", "q_m", "f_ct"]
+        t = traj.column("t").to_pylist()
+        assert t[0] == 0.0 and t[1] == pytest.approx(60.0, abs=1e-6) and t[-1] == pytest.approx(row["horizon"], abs=1e-6)
