@@ -165,7 +165,7 @@ def markdown(s: dict) -> str:
               "| run | seed | RMS position [m] | Δv per orbit [m/s] |", "| ---: | ---: | ---: | ---: |"]
     for w in s["worst_rms_position"]:
         lines.append(f"| {w['run']} | {w['seed']} | {_g(w['rms_position'])} | {_g(w['dv_per_orbit'])} |")
-    lines += ["", f"Rerun one: `python -m lorentz_formation sweep SCENARIO --out DIR --rerun K`.", ""]
+    lines += ["", "Rerun one: `python -m lorentz_formation sweep SCENARIO --out DIR --rerun K`.", ""]
     if s["failed_runs"]:
         lines += ["## Failed runs", "", "| run | seed | error |", "| ---: | ---: | --- |"]
         for f in s["failed_runs"]:

@@ -10,6 +10,7 @@ plots (see `report`). No scheduler of our own: a `LocalCluster` by default, or t
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import shutil
@@ -85,11 +86,7 @@ def prepare(scenario: Path, out: Path, opts: Options, resume: bool) -> Sweep:
     elif out.exists() and any(out.iterdir()):
         raise SweepError(f"{out} exists and is not a sweep folder ({CONFIG} missing); choose another --out")
     out.mkdir(parents=True, exist_ok=True)
-    (out / "runs").mkdir(exist_ok=True)
-    copy = out / SCENARIO_COPY
-    if not copy.is_file():
-        copy.write_bytes(text)
-    if not cfg_path.is_file():
+    if not cfg_path.is_file():  # first, so that the folder is a sweep folder from here on
         cfg = {
             "scenario": str(scenario),
             "scenario_name": scenario_name(scenario),
@@ -98,6 +95,10 @@ def prepare(scenario: Path, out: Path, opts: Options, resume: bool) -> Sweep:
             "package_version": __version__,
         }
         cfg_path.write_text(json.dumps(cfg, indent=2))
+    (out / "runs").mkdir(exist_ok=True)
+    copy = out / SCENARIO_COPY
+    if not copy.is_file():
+        copy.write_bytes(text)
     # Leftovers of tasks killed before their rename (no task of this folder runs now).
     for tmp in (out / "runs").glob(".tmp-run_*"):
         shutil.rmtree(tmp, ignore_errors=True)
@@ -161,7 +162,7 @@ def execute(sw: Sweep, n: int, scheduler: str | None = None, workers: int | None
     from distributed import as_completed
 
     todo = [k for k in range(n) if k not in completed(sw, n)]
-    bar = Progress(n, n - len(todo), stream=sys.stderr if progress else open(os.devnull, "w"))
+    bar = Progress(n, n - len(todo), stream=sys.stderr if progress else io.StringIO())
     errors: dict[int, dict] = {}
     if not todo:
         return errors
