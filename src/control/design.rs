@@ -4,7 +4,7 @@
 
 use super::hybrid_lqr::{CartesianDesign, Reference, RiccatiGrid, Window};
 use super::law::ControlLaw;
-use super::linear_model::KeplerOrbit;
+use super::linear_model::{InputTable, KeplerOrbit, MAX_INPUT_TABLE_NODES};
 use super::mean_element_law::MeanElementDesign;
 use super::riccati::HybridRiccati;
 use super::schedule::ImpulseSchedule;
@@ -18,7 +18,7 @@ pub const MAX_DESIGN_STEPS: f64 = 2e6;
 /// Largest nominal eccentricity the design accepts: above it the perigee passage is too short
 /// against the period for the Riccati pass (eq. 19a) to resolve within [`MAX_DESIGN_STEPS`].
 pub const MAX_DESIGN_ECCENTRICITY: f64 = 0.99;
-/// Most bytes one design may store (the Riccati solution of one window).
+/// Most bytes one design may store (the Riccati solution of one window and its B_ct table).
 pub const MAX_DESIGN_BYTES: f64 = 1e9;
 /// Latest time a receding horizon plans for [s] (about 300 years): the windows' times keep a
 /// resolution far below the Riccati step (1e10 s carries 2e-6 s).
@@ -186,7 +186,15 @@ impl ControllerConfig {
             if steps.is_nan() || steps > MAX_DESIGN_STEPS {
                 return Err(DesignError::RiccatiSteps(steps));
             }
-            let bytes = nodes * 2.0 * 21.0 * 8.0 + impulses * 8.0;
+            // The B_ct table of eq. 20a (Cartesian only; none past its node limit).
+            let table = match &self.formulation {
+                Formulation::Cartesian(_) => {
+                    let n = InputTable::nodes(&self.nominal_orbit(), 0.0, t_f);
+                    if n <= MAX_INPUT_TABLE_NODES as f64 { n * 24.0 } else { 0.0 }
+                }
+                Formulation::MeanElement(_) => 0.0,
+            };
+            let bytes = nodes * 2.0 * 21.0 * 8.0 + impulses * 8.0 + table;
             if bytes.is_nan() || bytes > MAX_DESIGN_BYTES {
                 return Err(DesignError::RiccatiBytes(bytes));
             }

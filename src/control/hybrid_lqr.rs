@@ -3,7 +3,7 @@
 //! Riccati solution (eq. 19) of one design window.
 
 use super::law::{Command, ControlLaw, Measurement, quad};
-use super::linear_model::{CartesianModel, KeplerOrbit, b_ds};
+use super::linear_model::{CartesianModel, InputTable, KeplerOrbit, b_ds};
 use super::mean_element_model::MeanElementModel;
 use super::reference;
 use super::riccati::{ContinuousProblem, HybridRiccati, ImpulseProblem, RiccatiMethod, Side};
@@ -186,6 +186,11 @@ pub struct HybridLqr {
     pub t_f: f64,
     /// Stored P(t − start).
     pub riccati: HybridRiccati,
+    /// B_ct over [start, t_f], tabulated at design time for eq. 20a; None: B_ct is evaluated at
+    /// every call (a window too long for [`linear_model::MAX_INPUT_TABLE_NODES`]).
+    ///
+    /// [`linear_model::MAX_INPUT_TABLE_NODES`]: super::linear_model::MAX_INPUT_TABLE_NODES
+    pub input_table: Option<InputTable>,
 }
 
 impl HybridLqr {
@@ -211,6 +216,7 @@ impl HybridLqr {
             grid.step,
             grid.store_every,
         );
+        let input_table = InputTable::new(&model, start, window.end);
         HybridLqr {
             model,
             nominal,
@@ -220,6 +226,7 @@ impl HybridLqr {
             impulses: window.impulses,
             t_f: window.end,
             riccati,
+            input_table,
         }
     }
 
@@ -256,13 +263,7 @@ impl HybridLqr {
                 };
                 // Eq. 16a–b.
                 let (c, s) = ((l - r) / (e * r), l * r_c.dot(v_c) / (e * h * r));
-                let (c, s) = if reading == Eq16Reading::Literal {
-                    (c, s)
-                } else {
-                    // Re-normalized so that cos²θ + sin²θ = 1.
-                    let theta = s.atan2(c);
-                    (theta.cos(), theta.sin())
-                };
+                let (c, s) = if reading == Eq16Reading::Literal { (c, s) } else { unit(c, s) };
                 reference::elliptic_pco(r_pco, e, c, s, h / (r * r))
             }
         }
@@ -280,7 +281,22 @@ impl HybridLqr {
     }
 
     /// Eq. 20a with P taken on the given side of t (Before: the limit from the left at an impulse).
+    /// B_ct = [0; f] comes from the window's [`InputTable`] (direct evaluation outside it), and
+    /// only the rows 3–5 of P that it selects are interpolated; this equals
+    /// [`HybridLqr::charge_direct`] to the table's interpolation error (about 1e-13 relative).
     pub fn charge_on(&self, t: f64, e: &Vector6<f64>, side: Side) -> f64 {
+        let f = self.input_table.as_ref().and_then(|b| b.get(t)).unwrap_or_else(|| {
+            let b = self.model.b_ct(t);
+            [b[3], b[4], b[5]]
+        });
+        let g = self.riccati.lower_rows_times(t - self.start, side, &f);
+        -(g[0] * e[0] + g[1] * e[1] + g[2] * e[2] + g[3] * e[3] + g[4] * e[4] + g[5] * e[5])
+            / self.weights.r_ct
+    }
+
+    /// Eq. 20a evaluated as written, −R_ct⁻¹ B_ct(t)ᵀ P(t) e with B_ct(t) from the model and the
+    /// whole interpolated P: the reference [`HybridLqr::charge_on`] is checked against.
+    pub fn charge_direct(&self, t: f64, e: &Vector6<f64>, side: Side) -> f64 {
         -(self.model.b_ct(t).transpose() * self.p(t, side) * e)[0] / self.weights.r_ct
     }
 
@@ -293,11 +309,21 @@ impl HybridLqr {
     pub fn cost_to_go(&self, t: f64, e: &Vector6<f64>) -> f64 {
         0.5 * quad(&self.p(t, Side::Before), e)
     }
-}
 
-impl ControlLaw for HybridLqr {
-    /// Eq. 17, then eq. 20b for a due impulse and eq. 20a from the post-impulse error.
-    fn command(&self, t: f64, m: &Measurement, impulse: Option<f64>) -> Command {
+    /// [`ControlLaw::command`] with eq. 20a evaluated as written ([`HybridLqr::charge_direct`]):
+    /// the reference the tabulated law is checked against (tests/controller_speed_equivalence.rs).
+    pub fn command_direct(&self, t: f64, m: &Measurement, impulse: Option<f64>) -> Command {
+        self.command_with(t, m, impulse, |e| self.charge_direct(t, e, Side::After))
+    }
+
+    /// Eq. 17, then eq. 20b for a due impulse and eq. 20a (by `charge`) from the post-impulse error.
+    fn command_with(
+        &self,
+        t: f64,
+        m: &Measurement,
+        impulse: Option<f64>,
+        charge: impl Fn(&Vector6<f64>) -> f64,
+    ) -> Command {
         let (rho_ref, rho_dot_ref) = self.reference_state(t, &m.r_c, &m.v_c);
         let e_minus = Self::error(m, &(rho_ref, rho_dot_ref));
         let dv = impulse.map_or_else(Vector3::zeros, |t_k| self.impulse(t_k, &e_minus));
@@ -306,7 +332,7 @@ impl ControlLaw for HybridLqr {
             e_plus[3 + k] += dv[k];
         }
         let w = &self.weights;
-        let q_m = self.charge(t, &e_plus);
+        let q_m = charge(&e_plus);
         Command {
             e_minus,
             x: Vector6::zeros(),
@@ -320,13 +346,35 @@ impl ControlLaw for HybridLqr {
             terminal: quad(&w.s, &e_minus),
         }
     }
+}
+
+impl ControlLaw for HybridLqr {
+    /// Eq. 17, then eq. 20b for a due impulse and eq. 20a from the post-impulse error.
+    fn command(&self, t: f64, m: &Measurement, impulse: Option<f64>) -> Command {
+        self.command_with(t, m, impulse, |e| self.charge(t, e))
+    }
 
     fn is_finite(&self) -> bool {
         self.riccati.is_finite()
     }
 
     fn memory_bytes(&self) -> usize {
-        self.riccati.memory_bytes() + self.impulses.len() * 8
+        self.riccati.memory_bytes()
+            + self.impulses.len() * 8
+            + self.input_table.as_ref().map_or(0, InputTable::memory_bytes)
+    }
+}
+
+/// (c, s) / √(c² + s²): the re-normalization of eq. 16a–b so that cos²θ + sin²θ = 1, equal to
+/// (cos θ, sin θ) of θ = atan2(s, c) but for rounding, without the three transcendental calls.
+/// Where the norm is 0 or not finite the angle route is kept (atan2 of zeros or infinities).
+fn unit(c: f64, s: f64) -> (f64, f64) {
+    let n = c.hypot(s);
+    if n > 0.0 && n.is_finite() {
+        (c / n, s / n)
+    } else {
+        let theta = s.atan2(c);
+        (theta.cos(), theta.sin())
     }
 }
 
@@ -339,5 +387,105 @@ impl Weights {
     /// Block-diagonal weights as in paper 2, Sec. 4.2: blockdiag(pos·1, vel·1).
     pub fn block(pos: f64, vel: f64) -> Matrix6<f64> {
         Matrix6::from_diagonal(&Vector6::new(pos, pos, pos, vel, vel, vel))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::astro::constants::MU_EARTH;
+    use crate::control::schedule::impulse_times;
+
+    /// Paper 2 Sec. 4.2: the chief (a = 7092 km, e = 0.1, Ω = ω = π/4, inclined by `i`), the
+    /// weights of Table 1, 4 impulses per orbit from t = 0, RK4 at 1 s stored every 10 steps; the
+    /// window [j·2T, (j+1)·2T] of a receding horizon of two orbits.
+    fn paper2(i: f64, j: f64) -> HybridLqr {
+        let el = InitialElements {
+            a: 7.092e6,
+            e: 0.1,
+            i,
+            raan: std::f64::consts::FRAC_PI_4,
+            argp: std::f64::consts::FRAC_PI_4,
+            m0: 0.0,
+        };
+        let nominal = KeplerOrbit { mu: MU_EARTH, el };
+        let period = nominal.period();
+        let (start, end) = (j * 2.0 * period, (j + 1.0) * 2.0 * period);
+        let impulses: Vec<f64> =
+            impulse_times(4, 0.0, period, end).into_iter().filter(|&t| t >= start - SAME_TIME).collect();
+        let weights = Weights {
+            s: Weights::block(1e6, 1e6),
+            q_ct: Weights::block(1e2, 1e5),
+            r_ct: 1e10,
+            q_ds: Weights::block(1e2, 1e5),
+            r_ds: Matrix3::identity() * 1e10,
+        };
+        let reference = Reference::Elliptic { r_pco: 2000.0, reading: Eq16Reading::Literal };
+        let grid = RiccatiGrid { step: 1.0, store_every: 10, method: RiccatiMethod::Rk4 };
+        let model = CartesianModel::new(nominal, DipoleParams::default());
+        HybridLqr::design(model, nominal, reference, weights, Window { start, end, impulses }, grid)
+    }
+
+    /// The tabulated eq. 20a ([`HybridLqr::charge_on`]) against eq. 20a as written
+    /// ([`HybridLqr::charge_direct`]) at 3000 times spread over the window, at every impulse time on
+    /// both sides and a microsecond either side of it, at the window's ends and past them (where
+    /// B_ct is evaluated directly): the difference is at most 1e-12 of the scale |B_ct| ‖(P e)₃..₅‖
+    /// / R_ct of the product (the table's interpolation error is below 2e-12 of |B_ct| and mostly
+    /// far below, see linear_model.rs; measured here: 1e-13), for an equatorial and an inclined
+    /// chief, in a first and a later window.
+    #[test]
+    fn tabulated_charge_equals_eq_20a_as_written() {
+        let e = Vector6::new(12.0, -30.0, 7.5, 0.011, 0.004, -0.02);
+        for (i, j) in [(0.0, 0.0), (1.2, 0.0), (0.0, 3.0)] {
+            let lqr = paper2(i, j);
+            assert!(lqr.input_table.is_some());
+            assert_eq!(lqr.impulses.len(), 8, "two orbits of 4 impulses");
+            let (t0, t1) = (lqr.start, lqr.t_f);
+            let mut times: Vec<(f64, Side)> = (0..3000)
+                .map(|k| (t0 + (t1 - t0) * ((k as f64 * 0.618_033_988_749_895) % 1.0), Side::After))
+                .collect();
+            for &t_k in &lqr.impulses {
+                for dt in [-1e-6, 0.0, 1e-6] {
+                    times.extend([(t_k + dt, Side::Before), (t_k + dt, Side::After)]);
+                }
+            }
+            for t in [t0, t1, t1 + 1.0, t1 + 100.0] {
+                times.extend([(t, Side::Before), (t, Side::After)]);
+            }
+            let mut worst = 0.0f64;
+            for (t, side) in times {
+                let (tab, direct) = (lqr.charge_on(t, &e, side), lqr.charge_direct(t, &e, side));
+                let pe = lqr.p(t, side) * e;
+                let scale = lqr.model.b_ct(t).norm() * pe.fixed_rows::<3>(3).norm() / lqr.weights.r_ct;
+                let err = (tab - direct).abs() / scale;
+                assert!(err <= 1e-12, "i = {i}, window {j}, t = {t} ({side:?}): {tab:e} vs {direct:e}");
+                worst = worst.max(err);
+            }
+            println!("i = {i}, window {j}: largest difference {worst:.3e} of the scale");
+        }
+    }
+
+    /// The re-normalization by the norm equals cos and sin of atan2 to a few units in the last
+    /// place, over magnitudes from 1e-3 to 1e3 and every quadrant (including the axes); zeros keep
+    /// the angle route's (cos 0, sin 0).
+    #[test]
+    fn normalization_equals_the_angle_route() {
+        let mut worst = 0.0f64;
+        for k in 0..20_000 {
+            let phi = k as f64 * 0.000_314_159_265_358_979_3 * 1.000_01 - 3.2;
+            let r = 10f64.powf(((k * 7919) % 6001) as f64 / 1000.0 - 3.0);
+            let (c, s) = (r * phi.cos(), r * phi.sin());
+            let theta = s.atan2(c);
+            let (uc, us) = unit(c, s);
+            worst = worst.max((uc - theta.cos()).abs()).max((us - theta.sin()).abs());
+        }
+        for (c, s) in [(1.0, 0.0), (0.0, 1.0), (-2.0, 0.0), (0.0, -3.0)] {
+            let theta = f64::atan2(s, c);
+            let (uc, us) = unit(c, s);
+            worst = worst.max((uc - theta.cos()).abs()).max((us - theta.sin()).abs());
+        }
+        println!("largest difference {worst:.3e}");
+        assert!(worst <= 4.0 * f64::EPSILON, "{worst:e}");
+        assert_eq!(unit(0.0, 0.0), (1.0, 0.0));
     }
 }

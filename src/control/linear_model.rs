@@ -125,6 +125,109 @@ impl CartesianModel {
     }
 }
 
+/// Most nodes an [`InputTable`] holds (24 bytes each: 48 MB, some 0.3 s of B_ct evaluations); a
+/// window that would need more evaluates B_ct directly at every step.
+pub const MAX_INPUT_TABLE_NODES: usize = 2_000_000;
+
+/// Largest spacing of an [`InputTable`], in radians of the chief's fastest true-anomaly rate (the
+/// perigee rate): 1e-3 rad is 0.77 s on the paper 2 orbit.
+const INPUT_TABLE_ANGLE: f64 = 1e-3;
+
+/// The lower half f(t) of B_ct(t) = [0; f(t)] (eq. 10a) tabulated on a uniform grid over a design
+/// window and interpolated by the cubic Lagrange polynomial through the four nearest nodes, so
+/// that the charge law (eq. 20a) need not solve Kepler's equation, evaluate the field and build
+/// the Hill rotation at every communication point. The chief's nominal orbit is known at design
+/// time, and f is smooth on the orbit's time scale and continuous across the impulses, so one
+/// grid serves the whole window. The interpolation error is at most (9/16) Δt⁴/24 max|f⁗|, about
+/// 0.023 (ω Δt)⁴ |f| for a harmonic ω of the orbital rate: with Δt = 1e-3 rad of the perigee
+/// rate, far below 1e-9 of |f| (the tests measure it).
+///
+/// The nodes are held in blocks of [`TABLE_BLOCK`] (+3 shared with the next block, so a stencil
+/// never straddles two), 49 kB each: small allocations, which the allocator reuses window after
+/// window of a receding horizon, where one large one (1.9 MB for paper 2's ten orbits) would be
+/// mapped and returned afresh and let the resident set creep (tests/receding_horizon.rs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputTable {
+    t0: f64,
+    dt: f64,
+    /// Number of nodes.
+    len: usize,
+    /// Block j holds nodes j·TABLE_BLOCK .. min((j+1)·TABLE_BLOCK + 3, len).
+    blocks: Vec<Box<[[f64; 3]]>>,
+}
+
+/// Nodes per block of an [`InputTable`], not counting the 3 it shares with the next.
+const TABLE_BLOCK: usize = 2048;
+
+impl InputTable {
+    /// The largest node spacing for `orbit`: [`INPUT_TABLE_ANGLE`] over the perigee true-anomaly
+    /// rate n (1 + e)² / (1 − e²)^{3/2}.
+    pub fn step(orbit: &KeplerOrbit) -> f64 {
+        let e = orbit.el.e;
+        INPUT_TABLE_ANGLE * (1.0 - e * e).powf(1.5) / (orbit.mean_motion() * (1.0 + e) * (1.0 + e))
+    }
+
+    /// Nodes a table over [t0, t1] takes for `orbit` (at least 4; may exceed
+    /// [`MAX_INPUT_TABLE_NODES`], when no table is built).
+    pub fn nodes(orbit: &KeplerOrbit, t0: f64, t1: f64) -> f64 {
+        ((t1 - t0) / Self::step(orbit)).ceil().max(3.0) + 1.0
+    }
+
+    /// f(t) of `model` tabulated over [t0, t1]; None when that needs more than
+    /// [`MAX_INPUT_TABLE_NODES`] nodes or the interval is empty or not finite.
+    pub fn new(model: &CartesianModel, t0: f64, t1: f64) -> Option<Self> {
+        let nodes = Self::nodes(&model.orbit, t0, t1);
+        if !(t1 > t0 && nodes.is_finite() && nodes <= MAX_INPUT_TABLE_NODES as f64) {
+            return None;
+        }
+        let len = nodes as usize;
+        let dt = (t1 - t0) / (len - 1) as f64;
+        let node = |k: usize| {
+            let b = model.b_ct(if k == len - 1 { t1 } else { t0 + k as f64 * dt });
+            [b[3], b[4], b[5]]
+        };
+        let blocks = (0..len.div_ceil(TABLE_BLOCK))
+            .map(|j| (j * TABLE_BLOCK..((j + 1) * TABLE_BLOCK + 3).min(len)).map(node).collect())
+            .collect();
+        Some(Self { t0, dt, len, blocks })
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Never empty (at least 4 nodes); for clippy's `len_without_is_empty`.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Interpolated f(t); None outside the tabulated interval (the caller then evaluates B_ct).
+    #[inline]
+    pub fn get(&self, t: f64) -> Option<[f64; 3]> {
+        let x = (t - self.t0) / self.dt;
+        let last = self.len - 1;
+        if !(x >= 0.0 && x <= last as f64) {
+            return None;
+        }
+        // Nodes k−1..k+2 around the interval [k, k+1] that holds x, moved inward at the ends.
+        let k = (x.floor() as usize).clamp(1, last - 2);
+        let u = x - k as f64;
+        let (um, u1, u2) = (u + 1.0, u - 1.0, u - 2.0);
+        let w = [-u * u1 * u2 / 6.0, um * u1 * u2 / 2.0, -um * u * u2 / 2.0, um * u * u1 / 6.0];
+        let (j, o) = ((k - 1) / TABLE_BLOCK, (k - 1) % TABLE_BLOCK);
+        let f = &self.blocks[j][o..o + 4];
+        Some(std::array::from_fn(|i| w[0] * f[0][i] + w[1] * f[1][i] + w[2] * f[2][i] + w[3] * f[3][i]))
+    }
+
+    /// Bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+            + self.blocks.len() * std::mem::size_of::<Box<[[f64; 3]]>>()
+            + self.blocks.iter().map(|b| b.len()).sum::<usize>() * std::mem::size_of::<[f64; 3]>()
+    }
+}
+
 /// B_ds = [0; 1] (eq. 10b): an impulse changes the relative velocity only.
 pub fn b_ds() -> nalgebra::Matrix6x3<f64> {
     let mut b = nalgebra::Matrix6x3::zeros();
@@ -150,5 +253,67 @@ mod tests {
             let ((r1, v1), (r2, v2)) = (o.state(t), p.state(t));
             assert!((r1 - r2).norm() < 1e-6 && (v1 - v2).norm() < 1e-9, "t={t}");
         }
+    }
+}
+
+#[cfg(test)]
+mod input_table_tests {
+    use super::*;
+    use crate::astro::constants::MU_EARTH;
+
+    /// The paper 2 Sec. 4.2 chief (a = 7092 km, e = 0.1, i = 0, Ω = ω = π/4).
+    fn paper2(e: f64, i: f64) -> CartesianModel {
+        let el = InitialElements {
+            a: 7.092e6,
+            e,
+            i,
+            raan: std::f64::consts::FRAC_PI_4,
+            argp: std::f64::consts::FRAC_PI_4,
+            m0: 0.0,
+        };
+        CartesianModel::new(KeplerOrbit { mu: MU_EARTH, el }, DipoleParams::default())
+    }
+
+    /// Largest |f̃ − f| / |f| over `n` points spread irrationally over [t0, t1].
+    fn worst(model: &CartesianModel, table: &InputTable, t0: f64, t1: f64, n: usize) -> f64 {
+        (0..=n)
+            .map(|k| {
+                let t = t0 + (t1 - t0) * ((k as f64 * 0.618_033_988_749_895) % 1.0);
+                let b = model.b_ct(t);
+                let f = table.get(t).expect("inside");
+                let d = ((f[0] - b[3]).powi(2) + (f[1] - b[4]).powi(2) + (f[2] - b[5]).powi(2)).sqrt();
+                d / b.norm()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The table reproduces B_ct's lower half to below 5e-12 of |B_ct| at 200 000 points over ten
+    /// orbits (the error bound of the cubic, ≈ 0.023 (ω Δt)⁴, for the harmonics of the orbital
+    /// rate), on the paper 2 orbit, a circular one, inclined ones and e = 0.3 (a finer grid); it
+    /// is B_ct at the nodes (to the rounding of (t − t0)/Δt, some 1e-11 of a step at the far end)
+    /// and absent outside its interval, and a window of 1e8 s (1e8 nodes) is not tabulated.
+    #[test]
+    fn table_reproduces_b_ct() {
+        for (e, i, bound) in [(0.1, 0.0, 5e-13), (0.0, 0.0, 5e-13), (0.1, 1.2, 5e-12), (0.3, 0.7, 5e-12)] {
+            let m = paper2(e, i);
+            let (t0, t1) = (3.0e4, 3.0e4 + 10.0 * m.orbit.period());
+            let table = InputTable::new(&m, t0, t1).expect("small enough");
+            let err = worst(&m, &table, t0, t1, 200_000);
+            println!(
+                "e = {e}, i = {i}: step {:.3} s, {} nodes, largest relative error {err:.3e}",
+                table.dt,
+                table.len()
+            );
+            assert!(err < bound, "e = {e}, i = {i}: {err:e}");
+            assert!(table.dt <= InputTable::step(&m.orbit));
+            for k in [0, 1, TABLE_BLOCK - 1, TABLE_BLOCK, TABLE_BLOCK + 1, table.len() - 2, table.len() - 1] {
+                let t = if k == table.len() - 1 { t1 } else { t0 + k as f64 * table.dt };
+                let (f, b) = (table.get(t).unwrap(), m.b_ct(t));
+                assert!((0..3).all(|j| (f[j] - b[3 + j]).abs() <= 1e-13 * b.norm()), "node {k}");
+            }
+            assert_eq!(table.get(t0 - 1e-3), None);
+            assert_eq!(table.get(t1 + 1e-3), None);
+        }
+        assert_eq!(InputTable::new(&paper2(0.1, 0.0), 0.0, 1e8), None);
     }
 }

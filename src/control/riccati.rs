@@ -35,6 +35,42 @@ fn unpack(p: &Packed) -> Matrix6<f64> {
     m
 }
 
+/// Position of entry (i, j) of a symmetric 6×6 matrix in its [`Packed`] upper triangle.
+const fn packed_index(i: usize, j: usize) -> usize {
+    let (i, j) = if i <= j { (i, j) } else { (j, i) };
+    6 * i - i * (i + 1) / 2 + j
+}
+
+/// Every packed entry.
+const ALL_ENTRIES: [usize; 21] = {
+    let mut a = [0; 21];
+    let mut k = 0;
+    while k < 21 {
+        a[k] = k;
+        k += 1;
+    }
+    a
+};
+
+/// The 15 packed entries that rows 3–5 (the velocity rows, those B_ct = [0; f] selects) touch.
+const VELOCITY_ROW_ENTRIES: [usize; 15] = {
+    let mut a = [0; 15];
+    let mut n = 0;
+    let mut i = 0;
+    while i < 6 {
+        let mut j = i;
+        while j < 6 {
+            if j >= 3 {
+                a[n] = packed_index(i, j);
+                n += 1;
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    a
+};
+
 /// The continuous-time problem data: Ṗ = −(PA + AᵀP − P b R⁻¹ bᵀ P + Q) (eq. 19a).
 pub struct ContinuousProblem<'a> {
     /// State matrix A_ct.
@@ -517,11 +553,30 @@ impl HybridRiccati {
 
     /// P at time t (cubic Hermite between nodes); at an impulse time, `side` picks P(t⁻) or P(t⁺).
     pub fn p(&self, t: f64, side: Side) -> Matrix6<f64> {
+        unpack(&self.packed(t, side, &ALL_ENTRIES))
+    }
+
+    /// Bᵀ P(t) for an input B = [0; f] that drives the velocity only, as B_ct does (eq. 10a):
+    /// the row f₀ P₃. + f₁ P₄. + f₂ P₅. of eq. 20a. Only the 18 entries of the rows 3–5 are
+    /// interpolated (15 distinct entries), by the same Hermite weights, segment and side as [`HybridRiccati::p`], so
+    /// it equals `[0; f]ᵀ p(t, side)` but for the order of the additions.
+    pub fn lower_rows_times(&self, t: f64, side: Side, f: &[f64; 3]) -> [f64; 6] {
+        let p = self.packed(t, side, &VELOCITY_ROW_ENTRIES);
+        let mut g = [0.0; 6];
+        for (c, g) in g.iter_mut().enumerate() {
+            *g = f[0] * p[packed_index(3, c)] + f[1] * p[packed_index(4, c)] + f[2] * p[packed_index(5, c)];
+        }
+        g
+    }
+
+    /// The packed P at time t on `side`; only the `entries` are interpolated (the others are left
+    /// 0 between nodes).
+    fn packed(&self, t: f64, side: Side, entries: &[usize]) -> Packed {
         if t <= 0.0
             && side == Side::Before
             && let Some(p) = &self.p0_minus
         {
-            return unpack(p);
+            return *p;
         }
         let t = t.clamp(0.0, self.t_f);
         // The segment whose [t0, t1) holds t; at a boundary Before means the earlier segment.
@@ -541,13 +596,13 @@ impl HybridRiccati {
             u * u * (u - 1.0),
         );
         let mut out = [0.0; 21];
-        for (j, o) in out.iter_mut().enumerate() {
-            *o = h00 * s.p[k][j]
+        for &j in entries {
+            out[j] = h00 * s.p[k][j]
                 + h10 * s.h * s.p_dot[k][j]
                 + h01 * s.p[k + 1][j]
                 + h11 * s.h * s.p_dot[k + 1][j];
         }
-        unpack(&out)
+        out
     }
 
     /// Bytes held by the stored solution.
@@ -780,5 +835,32 @@ mod tests {
         );
         assert!(diff <= 1.5 * (e_radau + e_rk4), "{diff:e}");
         assert!(diff < 1e-6, "{diff:e}");
+    }
+
+    /// [`HybridRiccati::lower_rows_times`] is the velocity rows of P(t) times f, [0; f]ᵀ P(t): at
+    /// nodes, between them and at the impulse times on both sides (paper 2, 4 impulses per orbit),
+    /// to rounding; and the packed index is that of `pack`.
+    #[test]
+    fn lower_rows_times_is_b_transpose_p() {
+        let (r, impulses) = solve_paper2(RiccatiMethod::Rk4, 4, 1.0);
+        let f = [0.3, -1.7, 0.9];
+        let b = Vector6::new(0.0, 0.0, 0.0, f[0], f[1], f[2]);
+        let mut times: Vec<f64> = (0..500).map(|k| k as f64 * 11.93).collect();
+        times.extend(&impulses);
+        for t in times {
+            for side in [Side::Before, Side::After] {
+                let (g, p) = (r.lower_rows_times(t, side, &f), r.p(t, side));
+                let direct = b.transpose() * p;
+                let err = (0..6).map(|c| (g[c] - direct[c]).abs()).fold(0.0, f64::max);
+                assert!(err <= 1e-15 * direct.norm(), "t = {t} ({side:?}): {err:e}");
+            }
+        }
+        let m = Matrix6::from_fn(|i, j| (i * 6 + j) as f64 + (j * 6 + i) as f64);
+        let packed = pack(&m);
+        for i in 0..6 {
+            for j in 0..6 {
+                assert_eq!(packed[packed_index(i, j)], m[(i, j)]);
+            }
+        }
     }
 }
