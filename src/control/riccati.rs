@@ -518,8 +518,12 @@ impl HybridRiccati {
             let m = store_every.max(1);
             let n = ((tb - ta) / (h * m as f64)).ceil().max(1.0) as usize;
             let hs = (tb - ta) / n as f64;
+            // B_ct at the end of the last RK4 step: the next step starts there and the node's Ṗ
+            // is taken there (the same time but for the rounding of t), so B_ct is evaluated
+            // twice per step instead of three times and once more per node.
+            let mut b_end = (cont.b)(tb);
             let mut nodes = vec![pack(&p); n + 1];
-            let mut rates = vec![pack(&cont.p_dot(tb, &p)); n + 1];
+            let mut rates = vec![pack(&cont.p_dot_with(&b_end, &p)); n + 1];
             let d = -hs / m as f64;
             for k in (0..n).rev() {
                 for j in 0..m {
@@ -527,7 +531,8 @@ impl HybridRiccati {
                     match method {
                         RiccatiMethod::Rk4 => {
                             // B_ct at the three distinct stage times, each evaluated once.
-                            let (b0, bm, b1) = ((cont.b)(t), (cont.b)(t + 0.5 * d), (cont.b)(t + d));
+                            let (b0, bm, b1) = (b_end, (cont.b)(t + 0.5 * d), (cont.b)(t + d));
+                            b_end = b1;
                             let k1 = cont.p_dot_with(&b0, &p);
                             let k2 = cont.p_dot_with(&bm, &(p + k1 * (0.5 * d)));
                             let k3 = cont.p_dot_with(&bm, &(p + k2 * (0.5 * d)));
@@ -538,8 +543,11 @@ impl HybridRiccati {
                         RiccatiMethod::Radau5 => p = cont.radau5_step(t, -d, &p),
                     }
                 }
+                if method == RiccatiMethod::Radau5 {
+                    b_end = (cont.b)(ta + k as f64 * hs);
+                }
                 nodes[k] = pack(&p);
-                rates[k] = pack(&cont.p_dot(ta + k as f64 * hs, &p));
+                rates[k] = pack(&cont.p_dot_with(&b_end, &p));
             }
             segments.push(Segment { t0: ta, h: hs, p: nodes, p_dot: rates });
             if ta > 0.0 {
