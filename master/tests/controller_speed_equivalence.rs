@@ -14,10 +14,10 @@ use lorentz_formation::fmi::log::NoLog;
 use lorentz_formation::fmi::model::{BaseType, Model};
 use lorentz_formation::fmi::model_description::guid;
 use lorentz_formation::fmi::slave::{ModelSlave, SetScope, Slave};
-use lorentz_formation::metrics::{self, Metrics, Sample};
 use lorentz_formation::models::controller::ControllerModel;
 use lorentz_formation::models::plant::PlantModel;
-use lorentz_formation::scenario::{Scenario, Value};
+use lorentz_master::metrics::{self, Metrics, Sample};
+use lorentz_master::scenario::{Scenario, Value};
 use nalgebra::{Vector3, Vector6};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -251,7 +251,10 @@ fn largest_change(a: &Metrics, b: &Metrics) -> (f64, &'static str) {
 /// equals the FMU model's to rounding (1e-12), so the loop itself mirrors the model.
 #[test]
 fn paper2_scenarios_keep_their_metrics() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("master/ is in the workspace")
+        .join("scenarios");
     let mut files: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
