@@ -1,4 +1,5 @@
-"""Session fixtures of the Python FMU tests: the FMUs built once and the Rust core reference."""
+"""Session fixtures of the Python FMU tests: the FMUs built once, the Rust core reference, and the
+Python package's wheel installed into its own venv (`pkg`)."""
 
 from __future__ import annotations
 
@@ -72,7 +73,7 @@ class InstalledPackage:
 
 
 @pytest.fixture(scope="session")
-def pkg(tmp_path_factory) -> InstalledPackage:
+def pkg() -> InstalledPackage:
     """scripts/build_wheel.sh's wheel installed into a fresh venv target/pkg-venv (its
     dependencies from PyPI, held to the versions of requirements.txt)."""
     out = helpers.run(["bash", "scripts/build_wheel.sh"], timeout=1800).stdout.strip().splitlines()
