@@ -17,7 +17,8 @@ started and warmed (one task on each worker) before the clock runs. Figures:
 
 * runs/min: runs / wall time (Dask: first submit to last result, cluster start excluded; its
   start is printed apart);
-* binary time: the mean wall time of the binary's subprocess per run (as the tasks measured it);
+* binary time: the mean wall time of the binary's subprocess per run (as the tasks measured it),
+  and its CPU time: wall / CPU above 1 means the run waited for a core (other load);
 * engine overhead per run: Dask wall x workers / runs - the mean binary time of the same runs
   (scheduling, serialisation, the task's own file work, idle workers at the end).
 
@@ -103,6 +104,7 @@ def main() -> int:
         if bad:
             raise SystemExit(f"serial run {bad[0]['run']} failed: {bad[0]['error']}")
         serial_bin = statistics.mean(r["wall_time"] for r in recs)
+        serial_cpu = statistics.mean(r["cpu_time"] for r in recs)
 
         # Dask: a warmed LocalCluster, then the sweep's own execute() on it.
         t0 = time.perf_counter()
@@ -129,6 +131,7 @@ def main() -> int:
         if bad:
             raise SystemExit(f"run {bad[0]['run']} failed: {bad[0]['error']}")
         dask_bin = statistics.mean(r["wall_time"] for r in dask_recs)
+        dask_cpu = statistics.mean(r["cpu_time"] for r in dask_recs)
 
         serial_rate = 60 * args.serial_runs / serial_wall
         dask_rate = 60 * args.runs / dask_wall
@@ -139,6 +142,7 @@ def main() -> int:
             "serial_runs_per_min": serial_rate, "dask_runs_per_min": dask_rate,
             "speedup": dask_rate / serial_rate,
             "serial_binary_s": serial_bin, "serial_per_run_s": serial_wall / args.serial_runs,
+            "serial_binary_cpu_s": serial_cpu, "dask_binary_cpu_s": dask_cpu,
             "dask_binary_s": dask_bin, "dask_wall_s": dask_wall,
             "engine_overhead_per_run_s": overhead, "cluster_start_s": start_time,
             "load_average": os.getloadavg()[0],
@@ -150,8 +154,8 @@ def main() -> int:
         print(f"speed-up      {dask_rate / serial_rate:7.2f}")
         print(f"engine overhead per run  {overhead * 1e3:.1f} ms  (Dask wall x workers / runs - binary time; "
               f"{100 * overhead / dask_bin:.1f} % of a run)")
-        print(f"binary time on Dask / serial: {dask_bin / serial_bin:.2f} (2 runs at once share the caches "
-              "and memory bandwidth)")
+        print(f"binary wall / CPU time: serial {serial_bin / serial_cpu:.2f}, Dask {dask_bin / dask_cpu:.2f} "
+              "(above 1: the runs waited for a core, i.e. other load on the machine)")
         if args.json:
             args.json.write_text(json.dumps(figures, indent=2))
     finally:

@@ -5,7 +5,7 @@ when complete, so a task killed midway leaves no half result (only a `.tmp-*` fo
 next sweep over the same folder removes). Each completed run folder holds:
 
 - `status.json`: run index, status (`ok` or `failed`), the error message, exit status, seed,
-  the binary's wall time, the command line;
+  the binary's wall and CPU time, the command line;
 - `parameters.json`, `metrics.json`: as written by the binary (`metrics.json` only when ok);
 - `trajectory.parquet` with `--trajectories` (the binary's trajectory.csv converted by pyarrow);
 - `stderr.txt` when the binary printed anything to stderr.
@@ -136,9 +136,12 @@ def _execute(k: int, opts: Options, out: Path) -> dict:
     exe = resources.binary()
     cmd = [str(exe), *opts.args(), "--fmu-dir", str(resources.fmu_dir()), "--out", str(out),
            "--run", str(k), "--quiet", "--no-plots"]
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), _children_cpu()
     p = subprocess.run(cmd, stdin=subprocess.DEVNULL, capture_output=True, text=True)
     wall = time.perf_counter() - t0
+    # The binary's CPU time (a worker runs one task, so one child, at a time): wall well above it
+    # means the run waited for a core.
+    cpu = _children_cpu() - cpu0 if cpu0 is not None else None
     if p.returncode < 0:
         raise RunInterrupted(f"run {k}: {exe.name} was killed by signal {-p.returncode}")
     if p.stderr.strip():
@@ -163,8 +166,18 @@ def _execute(k: int, opts: Options, out: Path) -> dict:
         "returncode": p.returncode,
         "seed": params.get("seed") if params else None,
         "wall_time": wall,
+        "cpu_time": cpu,
         "command": cmd,
     }
+
+
+def _children_cpu() -> float | None:
+    try:
+        import resource
+    except ImportError:  # not on Windows
+        return None
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def run_case(opts: Options, out: Path, run: int | None = None, plots: bool = True,
