@@ -250,7 +250,8 @@ def test_external_cluster_and_a_killed_worker(pkg, mc_scenario, local_sweep, ser
         sweep(pkg, mc_scenario, out, "--runs", RUNS, "--scheduler", cluster.address)
         local = rows(local_sweep[0])
         for a, b in zip(rows(out), local, strict=True):
-            a.pop("wall_time"), b.pop("wall_time")
+            for timing in ("wall_time", "cpu_time"):
+                a.pop(timing), b.pop(timing)
             assert a == b
         for k in range(RUNS):
             assert run_metrics(out, k) == run_metrics(local_sweep[0], k)

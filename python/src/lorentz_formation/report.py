@@ -49,6 +49,7 @@ def table(rows: list[dict]):
         "status": pa.array([r["status"] for r in rows], pa.string()),
         "error": pa.array([r["error"] for r in rows], pa.string()),
         "wall_time": pa.array([r["wall_time"] for r in rows], pa.float64()),
+        "cpu_time": pa.array([r.get("cpu_time") for r in rows], pa.float64()),
     }
     for name in dispersed:
         cols[name] = pa.array([_num(r["dispersed"].get(name)) for r in rows], pa.float64())

@@ -217,6 +217,7 @@ def collect(sw: Sweep, n: int, errors: dict[int, dict]) -> list[dict]:
             "status": st["status"],
             "error": st.get("error"),
             "wall_time": st.get("wall_time"),
+            "cpu_time": st.get("cpu_time"),
             "dispersed": params.get("dispersed") or {},
             "metrics": metrics,
         })
