@@ -279,5 +279,6 @@ def test_external_cluster_and_a_killed_worker(pkg, mc_scenario, local_sweep, ser
         assert [r["status"] for r in table] == ["ok"] * KILL_RUNS, table
         for k in range(KILL_RUNS):
             assert run_metrics(out, k) == serial[k]["metrics"], f"run {k}"
+        assert not list((out / "runs").glob(".tmp-*"))  # the killed task's folder is cleared
     finally:
         cluster.close()

@@ -99,11 +99,16 @@ def prepare(scenario: Path, out: Path, opts: Options, resume: bool) -> Sweep:
     copy = out / SCENARIO_COPY
     if not copy.is_file():
         copy.write_bytes(text)
-    # Leftovers of tasks killed before their rename (no task of this folder runs now).
-    for tmp in (out / "runs").glob(".tmp-run_*"):
-        shutil.rmtree(tmp, ignore_errors=True)
+    remove_leftovers(out / "runs")
     worker_opts = Options(**{**opts.__dict__, "scenario": str(copy.resolve())})
     return Sweep(out=out.resolve(), scenario=scenario, opts=worker_opts)
+
+
+def remove_leftovers(runs_dir: Path) -> None:
+    """Removes the temporary folders of tasks killed before their rename (called when no task of
+    this sweep runs: before the sweep and after its last result)."""
+    for tmp in runs_dir.glob(".tmp-run_*"):
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def completed(sw: Sweep, n: int) -> set[int]:
@@ -237,6 +242,7 @@ def run_sweep(scenario: Path, out: Path, n: int, opts: Options, scheduler: str |
     t0 = time.perf_counter()
     errors = execute(sw, n, scheduler, workers, progress)
     wall = time.perf_counter() - t0
+    remove_leftovers(sw.runs_dir)
     rows = collect(sw, n, errors)
     cfg = load_json(sw.out / CONFIG)
     return report.write(sw.out, rows, cfg, wall)
