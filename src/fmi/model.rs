@@ -60,6 +60,34 @@ pub type SetReal<M> = fn(&mut M, usize, f64);
 pub type GetInt<M> = fn(&M) -> i64;
 /// Setter of an Integer or Boolean variable.
 pub type SetInt<M> = fn(&mut M, i64);
+/// Getter of a [`Run`]: the model's storage of all its values, in value-reference order.
+pub type GetRun<M> = fn(&M) -> &[f64];
+/// Setter of a [`Run`]: the same storage, writable.
+pub type SetRun<M> = fn(&mut M) -> &mut [f64];
+
+/// A run of consecutive Real value references that the model stores together as one slice (e.g.
+/// the x/y/z components of one vector field). A get or set of several of them in value-reference
+/// order is then one access and one copy instead of one getter or setter call per value; the
+/// per-value accessors of [`Kind::Real`] stay the reference (modelDescription start values, FMU
+/// states, [`Variable::value`]) and give the same values.
+pub struct Run<M> {
+    /// The run's values.
+    pub get: GetRun<M>,
+    /// The run's values, writable (None: the variables are not settable).
+    pub set: Option<SetRun<M>>,
+    /// Position of this variable in the run (its value reference minus the run's first).
+    pub offset: usize,
+    /// Number of variables in the run.
+    pub len: usize,
+}
+
+impl<M> Clone for Run<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M> Copy for Run<M> {}
 
 /// Type-specific part of a variable.
 pub enum Kind<M> {
@@ -71,6 +99,9 @@ pub enum Kind<M> {
         get: GetReal<M>,
         set: Option<SetReal<M>>,
         index: usize,
+        /// The run of value references this variable belongs to, if the model stores them
+        /// together (declared with [`Table::run`]).
+        run: Option<Run<M>>,
     },
     /// fmi2Integer / fmi3Int64.
     Integer { min: Option<i64>, max: Option<i64>, get: GetInt<M>, set: Option<SetInt<M>> },
@@ -282,6 +313,20 @@ impl<M> Table<M> {
                 _ => Stale::All,
             };
         }
+        // The block path checks the first variable of a run for all of it: what setting one
+        // makes stale must be the same for each.
+        for w in self.vars.windows(2) {
+            if let (Kind::Real { run: Some(a), .. }, Kind::Real { run: Some(b), .. }) =
+                (&w[0].kind, &w[1].kind)
+                && b.offset == a.offset + 1
+            {
+                assert_eq!(
+                    w[0].on_set, w[1].on_set,
+                    "run: {} and {} make different outputs stale",
+                    w[0].name, w[1].name
+                );
+            }
+        }
         self.vars
     }
 
@@ -319,7 +364,7 @@ impl<M> Table<M> {
         get: GetReal<M>,
         set: SetReal<M>,
     ) -> &mut Self {
-        let kind = Kind::Real { unit, min, max, get, set: Some(set), index: 0 };
+        let kind = Kind::Real { unit, min, max, get, set: Some(set), index: 0, run: None };
         self.push(name.into(), description.into(), Causality::Parameter, false, kind);
         self
     }
@@ -337,7 +382,7 @@ impl<M> Table<M> {
         set: Option<SetReal<M>>,
     ) -> &mut Self {
         for (k, axis) in AXES.iter().enumerate() {
-            let kind = Kind::Real { unit, min: None, max: None, get, set, index: k };
+            let kind = Kind::Real { unit, min: None, max: None, get, set, index: k, run: None };
             self.push(
                 format!("{name}_{axis}"),
                 format!("{description}, {axis} component"),
@@ -359,7 +404,7 @@ impl<M> Table<M> {
         get: GetReal<M>,
         set: Option<SetReal<M>>,
     ) -> &mut Self {
-        let kind = Kind::Real { unit, min: None, max: None, get, set, index: 0 };
+        let kind = Kind::Real { unit, min: None, max: None, get, set, index: 0, run: None };
         self.push(name.into(), description.into(), causality, false, kind);
         self
     }
@@ -422,6 +467,33 @@ impl<M> Table<M> {
         let n = self.vars.len();
         for v in &mut self.vars[n - count..] {
             v.nominal = Some(value);
+        }
+        self
+    }
+
+    /// Declares the Real variables added last (`count` of them, consecutive value references) as
+    /// one [`Run`] stored in the model as the slice `get` returns (writable through `set`), for
+    /// the block path of get and set. They must share causality and variability, and be settable
+    /// exactly when `set` is given; element k of the slice must be the value the k-th variable's
+    /// own getter returns (tests/fmi_runs.rs checks every run of both models).
+    pub fn run(&mut self, count: usize, get: GetRun<M>, set: Option<SetRun<M>>) -> &mut Self {
+        let n = self.vars.len();
+        assert!(count >= 1 && count <= n, "a run of {count} variables");
+        let first = &self.vars[n - count];
+        let (causality, discrete, name) = (first.causality, first.discrete, first.name.clone());
+        for (offset, v) in self.vars[n - count..].iter_mut().enumerate() {
+            assert!(
+                v.causality == causality && v.discrete == discrete,
+                "run from {name}: {} has another causality or variability",
+                v.name
+            );
+            match &mut v.kind {
+                Kind::Real { set: each, run, .. } => {
+                    assert_eq!(each.is_some(), set.is_some(), "run: {} settable one way only", v.name);
+                    *run = Some(Run { get, set, offset, len: count });
+                }
+                _ => panic!("run: {} is not a Real", v.name),
+            }
         }
         self
     }

@@ -3,7 +3,7 @@
 
 use super::bytes::{ByteReader, ByteWriter};
 use super::log::Logger;
-use super::model::{BaseType, Causality, DiscreteUpdate, Kind, Model, Stale, Variable};
+use super::model::{BaseType, Causality, DiscreteUpdate, Kind, Model, Run, Stale, Variable};
 use super::status::ModelError;
 use std::sync::Arc;
 
@@ -174,21 +174,27 @@ impl<M: Model> ModelSlave<M> {
         }
     }
 
-    /// Sets `values` one by one, each value reference looked up and checked once (range, type,
-    /// causality in `scope`, then `set`'s own checks); what was set before an error stays set
-    /// and is marked, as after an error the importer must treat the values as undefined.
+    /// Sets `values` in value-reference order, each value reference looked up and checked once
+    /// (range, type, causality in `scope`, then `set`'s own checks); what was set before an
+    /// error stays set and is marked, as after an error the importer must treat the values as
+    /// undefined. `set` gets the variable of `vrs[0]` with the rest of the call (`vrs`, `values`
+    /// from that one on) and sets as many of them as it can in one go (one, or what the call
+    /// holds of a [`Run`]): it returns how many it set, and the error that stopped it, if any.
     fn set_each<T: Copy>(
         &mut self,
         vrs: &[u32],
         values: &[T],
         ty: BaseType,
         scope: SetScope,
-        mut set: impl FnMut(&mut M, &'static Variable<M>, T) -> Result<(), ModelError>,
+        mut set: impl FnMut(&mut M, &'static Variable<M>, &[u32], &[T]) -> (usize, Result<(), ModelError>),
     ) -> Result<(), ModelError> {
         let vars = self.vars;
+        let n = vrs.len().min(values.len());
         let (mut stale, mut parameter) = (Stale::Nothing, false);
         let mut result = Ok(());
-        for (&vr, &x) in vrs.iter().zip(values) {
+        let mut i = 0;
+        while i < n {
+            let vr = vrs[i];
             let v = match vars.get(vr as usize) {
                 Some(v) if v.base_type() == ty => v,
                 _ => {
@@ -196,16 +202,23 @@ impl<M: Model> ModelSlave<M> {
                     break;
                 }
             };
+            // The variables of a run share causality, variability and what setting them makes
+            // stale (checked when the table is built): this check holds for all that `set` sets.
             if !settable(v, scope) {
                 result = Err(not_settable(v, scope));
                 break;
             }
-            if let Err(e) = set(&mut self.model, v, x) {
+            let (done, r) = set(&mut self.model, v, &vrs[i..n], &values[i..n]);
+            if done > 0 {
+                stale = stale.max(v.on_set);
+                parameter |= v.causality == Causality::Parameter;
+            }
+            if let Err(e) = r {
                 result = Err(e);
                 break;
             }
-            stale = stale.max(v.on_set);
-            parameter |= v.causality == Causality::Parameter;
+            debug_assert!(done > 0, "a set without error sets at least one value");
+            i += done.max(1);
         }
         self.stale = self.stale.max(stale);
         if parameter {
@@ -213,6 +226,14 @@ impl<M: Model> ModelSlave<M> {
         }
         result
     }
+}
+
+/// Whether the value reference after `vrs[i]` (of the call's first `n`) is the next one of the
+/// run `vrs[i]` is at `offset` of (`len` long): only then does the block path pay (a value alone
+/// takes the per-value path, which is shorter for one).
+#[inline]
+fn continues(vrs: &[u32], i: usize, n: usize, offset: usize, len: usize) -> bool {
+    offset + 1 < len && i + 1 < n && vrs[i + 1] as usize == vrs[i] as usize + 1
 }
 
 impl<M: Model> Slave for ModelSlave<M> {
@@ -229,30 +250,77 @@ impl<M: Model> Slave for ModelSlave<M> {
     }
 
     /// A value the model could not compute (NaN or infinite) is an error, never an OK result.
+    /// Value references that continue a [`Run`] are copied from its slice in one go.
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), ModelError> {
         self.refresh();
         let (vars, model) = (self.vars, &self.model);
-        for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
-            let Some(v @ Variable { kind: Kind::Real { get, index, .. }, .. }) = vars.get(vr as usize) else {
+        let n = vrs.len().min(out.len());
+        let mut i = 0;
+        while i < n {
+            let vr = vrs[i];
+            let Some(v @ Variable { kind: Kind::Real { get, index, run, .. }, .. }) = vars.get(vr as usize)
+            else {
                 return Err(bad_reference(vars, vr, BaseType::Real));
             };
-            let x = get(model, *index);
-            if !x.is_finite() {
-                return Err(non_finite_output(v, x));
+            if let Some(Run { get, offset, len, .. }) = run
+                && continues(vrs, i, n, *offset, *len)
+            {
+                // The run from this variable on, copied while the call's value references
+                // continue it (each compared once with the one it must be) and the values are
+                // finite: one pass, no call per value.
+                let (first, mut k) = (vr as usize, 0);
+                for ((&r, o), &x) in vrs[i..n].iter().zip(&mut out[i..n]).zip(&get(model)[*offset..*len]) {
+                    if r as usize != first + k {
+                        break;
+                    }
+                    if !x.is_finite() {
+                        return Err(non_finite_output(&vars[first + k], x));
+                    }
+                    *o = x;
+                    k += 1;
+                }
+                i += k;
+            } else {
+                let x = get(model, *index);
+                if !x.is_finite() {
+                    return Err(non_finite_output(v, x));
+                }
+                out[i] = x;
+                i += 1;
             }
-            *o = x;
         }
         Ok(())
     }
 
+    /// Values that continue a settable [`Run`] are checked finite and copied into its slice in
+    /// one go; a non-finite one is refused by name, the run's values before it set.
     fn set_reals(&mut self, vrs: &[u32], values: &[f64], scope: SetScope) -> Result<(), ModelError> {
-        self.set_each(vrs, values, BaseType::Real, scope, |m, v, x| match v.kind {
-            Kind::Real { set: Some(set), index, .. } if x.is_finite() => {
-                set(m, index, x);
-                Ok(())
+        let vars = self.vars;
+        self.set_each(vrs, values, BaseType::Real, scope, |m, v, vrs, values| match v.kind {
+            Kind::Real { run: Some(Run { set: Some(set), offset, len, .. }), .. }
+                if continues(vrs, 0, vrs.len(), offset, len) =>
+            {
+                // As in get_reals: one pass over the run from this variable on while the call
+                // continues it, each value checked finite before it is stored.
+                let (first, mut k) = (vrs[0] as usize, 0);
+                for ((&r, &x), o) in vrs.iter().zip(values).zip(&mut set(m)[offset..len]) {
+                    if r as usize != first + k {
+                        break;
+                    }
+                    if !x.is_finite() {
+                        return (k, Err(refused(&vars[first + k], x)));
+                    }
+                    *o = x;
+                    k += 1;
+                }
+                (k, Ok(()))
             }
-            Kind::Real { set: Some(_), .. } => Err(refused(v, x)),
-            _ => Err(not_settable(v, scope)),
+            Kind::Real { set: Some(set), index, .. } if values[0].is_finite() => {
+                set(m, index, values[0]);
+                (1, Ok(()))
+            }
+            Kind::Real { set: Some(_), .. } => (0, Err(refused(v, values[0]))),
+            _ => (0, Err(not_settable(v, scope))),
         })
     }
 
@@ -275,12 +343,12 @@ impl<M: Model> Slave for ModelSlave<M> {
         ty: BaseType,
         scope: SetScope,
     ) -> Result<(), ModelError> {
-        self.set_each(vrs, values, ty, scope, |m, v, x| match v.kind {
+        self.set_each(vrs, values, ty, scope, |m, v, _, values| match v.kind {
             Kind::Integer { set: Some(set), .. } | Kind::Boolean { set: Some(set), .. } => {
-                set(m, x);
-                Ok(())
+                set(m, values[0]);
+                (1, Ok(()))
             }
-            _ => Err(not_settable(v, scope)),
+            _ => (0, Err(not_settable(v, scope))),
         })
     }
 

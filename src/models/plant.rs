@@ -14,7 +14,7 @@ use crate::fmi::status::ModelError;
 use crate::plant::dynamics::{EarthRotation, Field, FieldModel, Forces, State};
 use crate::plant::integrator::Integrator;
 use crate::plant::{Actuator, Plant, PlantInputs};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3x6, Vector3};
 use std::sync::OnceLock;
 
 /// Paper 2, Sec. 4.2: a = 7092 km, e = 0.1, i = 0, ω = Ω = π/4, starting at perigee.
@@ -244,12 +244,10 @@ impl PlantParams {
 /// changed (from the cached `v_rel` and `b`; the other outputs do not depend on the inputs).
 #[derive(Clone, Copy, Debug, Default)]
 struct Outputs {
-    rho: Vector3<f64>,
-    rho_dot: Vector3<f64>,
-    r_c: Vector3<f64>,
-    v_c: Vector3<f64>,
-    r_d: Vector3<f64>,
-    v_d: Vector3<f64>,
+    /// The measured states rho, rho_dot, r_c, v_c, r_d, v_d as the columns ([`RHO`] ..
+    /// [`V_D`]): column-major, their 18 values lie in the order of their consecutive value
+    /// references, so the variable table declares them as one run (one copy per get).
+    measured: Matrix3x6<f64>,
     b: Vector3<f64>,
     /// Deputy velocity relative to the co-rotating field, v_rel = v_d - ω_E × r_d (for f_l).
     v_rel: Vector3<f64>,
@@ -257,6 +255,14 @@ struct Outputs {
     /// |r_c| - R_e and |r_d| - R_e: the event indicators of an impact.
     altitude: [f64; 2],
 }
+
+/// Columns of [`Outputs::measured`].
+const RHO: usize = 0;
+const RHO_DOT: usize = 1;
+const R_C: usize = 2;
+const V_C: usize = 3;
+const R_D: usize = 4;
+const V_D: usize = 5;
 
 /// The plant FMU model.
 pub struct PlantModel {
@@ -326,7 +332,9 @@ impl PlantModel {
     /// Chief osculating [a, e, i, Ω, ω, θ], computed on demand (few masters read them).
     fn osculating(&self) -> [f64; 6] {
         let Some(p) = &self.plant else { return [0.0; 6] };
-        let el = kepler::state_to_elements(p.forces.gravity.mu, &self.out.r_c, &self.out.v_c);
+        let (r_c, v_c) =
+            (self.out.measured.column(R_C).into_owned(), self.out.measured.column(V_C).into_owned());
+        let el = kepler::state_to_elements(p.forces.gravity.mu, &r_c, &v_c);
         [el.a, el.e, el.i, el.raan, el.argp, el.nu]
     }
 }
@@ -341,7 +349,9 @@ fn table() -> Vec<Variable<PlantModel>> {
         kepler::MAX_ECCENTRICITY,
     );
     t.real_vec3("deputy_rho0", "m", "Deputy initial position relative to the chief in the chief's Hill frame (x radial, y along-track, z orbit normal)", Parameter, false, |m, k| m.p.rho0[k], Some(|m, k, v| m.p.rho0[k] = v))
+        .run(3, |m| m.p.rho0.as_slice(), Some(|m| m.p.rho0.as_mut_slice()))
         .real_vec3("deputy_rhodot0", "m/s", "Deputy initial velocity relative to the chief, Hill frame (d/dt of deputy_rho0, eq. 5b)", Parameter, false, |m, k| m.p.rho_dot0[k], Some(|m, k, v| m.p.rho_dot0[k] = v))
+        .run(3, |m| m.p.rho_dot0.as_slice(), Some(|m| m.p.rho_dot0.as_mut_slice()))
         .boolean("chief_mean_elements", "The chief_* elements are Brouwer mean elements (first order, Schaub & Junkins App. F), converted to osculating at initialization", Parameter, |m| m.p.chief_mean as i64, Some(|m, v| m.p.chief_mean = v != 0))
         .boolean("enable_J2", "Include the J2 perturbation on chief and deputy", Parameter, |m| m.p.j2 as i64, Some(|m, v| m.p.j2 = v != 0))
         .boolean("enable_lorentz", "Include the Lorentz force on the charged deputy", Parameter, |m| m.p.lorentz as i64, Some(|m, v| m.p.lorentz = v != 0))
@@ -354,15 +364,17 @@ fn table() -> Vec<Variable<PlantModel>> {
         .real_param("abs_tol", "1", "DOP853 absolute tolerance (applies to m and m/s state components)", None, None, |m, _| m.p.abs_tol, |m, _, v| m.p.abs_tol = v)
         .real("q_m", "C/kg", "Deputy specific charge q/m, held constant over the communication step (the charge acting is charge_scale q_m)", Input, |m, _| m.u.q_m, Some(|m, _, v| m.u.q_m = v))
         .real_vec3("dv", "m/s", "Impulse delta-v in the chief's Hill frame, applied (times impulse_scale) once when impulse_count changes: at the start of the next step (co-simulation) or at the event (event mode, Model Exchange)", Input, true, |m, k| m.u.dv_hill[k], Some(|m, k, v| m.u.dv_hill[k] = v))
+        .run(3, |m| m.u.dv_hill.as_slice(), Some(|m| m.u.dv_hill.as_mut_slice()))
         .integer("impulse_count", "Impulse counter: when it differs from its value at the last applied impulse (0 before the first), dv is applied once, at the start of the next step (co-simulation) or in event mode (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates)", Input, None, None, |m| m.u.impulse_count, Some(|m, v| m.u.impulse_count = v))
-        .real_vec3("rho", "m", "Deputy position relative to the chief, Hill frame (eq. 5a)", Output, false, |m, k| m.out.rho[k], None)
-        .real_vec3("rhodot", "m/s", "Deputy velocity relative to the chief, Hill frame (eq. 5b)", Output, false, |m, k| m.out.rho_dot[k], None)
-        .real_vec3("r_c", "m", "Chief position, ECI (continuous state)", Output, false, |m, k| m.out.r_c[k], None)
+        .real_vec3("rho", "m", "Deputy position relative to the chief, Hill frame (eq. 5a)", Output, false, |m, k| m.out.measured[(k, RHO)], None)
+        .real_vec3("rhodot", "m/s", "Deputy velocity relative to the chief, Hill frame (eq. 5b)", Output, false, |m, k| m.out.measured[(k, RHO_DOT)], None)
+        .real_vec3("r_c", "m", "Chief position, ECI (continuous state)", Output, false, |m, k| m.out.measured[(k, R_C)], None)
         .nominal(3, 7e6)
-        .real_vec3("v_c", "m/s", "Chief velocity, ECI (continuous state)", Output, false, |m, k| m.out.v_c[k], None)
+        .real_vec3("v_c", "m/s", "Chief velocity, ECI (continuous state)", Output, false, |m, k| m.out.measured[(k, V_C)], None)
         .nominal(3, 7.5e3)
-        .real_vec3("r_d", "m", "Deputy position, ECI", Output, false, |m, k| m.out.r_d[k], None)
-        .real_vec3("v_d", "m/s", "Deputy velocity, ECI", Output, false, |m, k| m.out.v_d[k], None)
+        .real_vec3("r_d", "m", "Deputy position, ECI", Output, false, |m, k| m.out.measured[(k, R_D)], None)
+        .real_vec3("v_d", "m/s", "Deputy velocity, ECI", Output, false, |m, k| m.out.measured[(k, V_D)], None)
+        .run(18, |m| m.out.measured.as_slice(), None)
         .real("chief_osc_a", "m", "Chief osculating semimajor axis", Output, |m, _| m.osculating()[0], None)
         .real("chief_osc_e", "1", "Chief osculating eccentricity", Output, |m, _| m.osculating()[1], None)
         .real("chief_osc_i", "rad", "Chief osculating inclination", Output, |m, _| m.osculating()[2], None)
@@ -370,7 +382,9 @@ fn table() -> Vec<Variable<PlantModel>> {
         .real("chief_osc_argp", "rad", "Chief osculating argument of perigee (from the ECI 1-axis for an equatorial orbit)", Output, |m, _| m.osculating()[4], None)
         .real("chief_true_anomaly", "rad", "Chief osculating true anomaly", Output, |m, _| m.osculating()[5], None)
         .real_vec3("B", "T", "Geomagnetic field at the deputy, ECI (the model of field_model)", Output, false, |m, k| m.out.b[k], None)
+        .run(3, |m| m.out.b.as_slice(), None)
         .real_vec3("f_L", "m/s2", "Lorentz acceleration on the deputy for the current effective specific charge charge_scale q_m, ECI", Output, false, |m, k| m.out.f_l[k], None)
+        .run(3, |m| m.out.f_l.as_slice(), None)
         .feedthrough(3, Feedthrough::Inputs(&["q_m"]))
         .real("dv_total", "m/s", "Sum of the magnitudes of the impulses applied so far (each impulse_scale times the commanded dv)", Output, |m, _| m.plant.as_ref().map_or(0.0, |p| p.dv_total), None)
         .discrete(1)
@@ -539,7 +553,8 @@ impl Model for PlantModel {
         let r_e = p.forces.gravity.r_e;
         let altitude = [r_c.norm() - r_e, r_d.norm() - r_e];
         let f_l = Vector3::zeros();
-        self.out = Outputs { rho, rho_dot, r_c, v_c, r_d, v_d, b, v_rel, f_l, altitude };
+        let measured = Matrix3x6::from_columns(&[rho, rho_dot, r_c, v_c, r_d, v_d]);
+        self.out = Outputs { measured, b, v_rel, f_l, altitude };
         self.update_feedthrough();
     }
 

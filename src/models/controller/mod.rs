@@ -14,6 +14,7 @@ use crate::fmi::bytes::{ByteReader, ByteWriter};
 use crate::fmi::log::Logger;
 use crate::fmi::model::{Causality, DefaultExperiment, DiscreteUpdate, Feedthrough, Model, Table, Variable};
 use crate::fmi::status::ModelError;
+use nalgebra::Matrix3x6;
 use std::sync::OnceLock;
 
 /// The outputs at the current communication point.
@@ -31,8 +32,11 @@ struct Outputs {
 pub struct ControllerModel {
     /// Parameters.
     pub p: ControllerParams,
-    /// Inputs: the measured states.
-    pub m: Measurement,
+    /// Inputs: the measured states rho, rho_dot, r_c, v_c, r_d, v_d as the columns (the fields
+    /// of [`Measurement`] in its order). Column-major, their 18 values lie in the order of their
+    /// consecutive value references: the variable table declares them as one run, so a master's
+    /// set of all 18 is one copy.
+    pub measured: Matrix3x6<f64>,
     plan: Option<Plan>,
     /// The law needs the deputy's ECI state (formulation 1).
     needs_deputy: bool,
@@ -87,6 +91,12 @@ impl ControllerModel {
         if self.needs_deputy { "r_c_*, v_c_*, r_d_*, v_d_*" } else { "r_c_*, v_c_*" }
     }
 
+    /// The measured states as the control law takes them (copies of the input columns).
+    pub fn measurement(&self) -> Measurement {
+        let c = |k: usize| self.measured.column(k).into_owned();
+        Measurement { rho: c(0), rho_dot: c(1), r_c: c(2), v_c: c(3), r_d: c(4), v_d: c(5) }
+    }
+
     fn plan(&self) -> Result<&Plan, ModelError> {
         self.plan.as_ref().ok_or_else(|| "controller not initialized".into())
     }
@@ -138,22 +148,27 @@ fn table() -> Vec<Variable<ControllerModel>> {
         .integer("me_scaling", "State scaling of the Gramian (formulation 1): 0 = delta a / a, 1 = SI (delta a in m)", Parameter, Some(0), Some(1), |m| m.p.me_scaling, Some(|m, v| m.p.me_scaling = v))
         .real_param("me_R_k", "1", "Impulse weight R_k = me_R_k 1 of the continuous/impulsive law (formulation 1 with impulses, eq. 22-23)", None, None, |m, _| m.p.me_r_k, |m, _, v| m.p.me_r_k = v)
         .real_param("me_gramian_orbits", "1", "Gramian and averaging interval in orbits (formulation 1; 0 = the synodic period)", None, None, |m, _| m.p.me_gramian_orbits, |m, _, v| m.p.me_gramian_orbits = v)
-        .real_vec3("rho", "m", "Measured deputy position relative to the chief, Hill frame", Input, false, |m, k| m.m.rho[k], Some(|m, k, v| m.m.rho[k] = v))
-        .real_vec3("rhodot", "m/s", "Measured deputy velocity relative to the chief, Hill frame", Input, false, |m, k| m.m.rho_dot[k], Some(|m, k, v| m.m.rho_dot[k] = v))
-        .real_vec3("r_c", "m", "Measured chief position, ECI", Input, false, |m, k| m.m.r_c[k], Some(|m, k, v| m.m.r_c[k] = v))
-        .real_vec3("v_c", "m/s", "Measured chief velocity, ECI", Input, false, |m, k| m.m.v_c[k], Some(|m, k, v| m.m.v_c[k] = v))
-        .real_vec3("r_d", "m", "Measured deputy position, ECI (used by formulation 1)", Input, false, |m, k| m.m.r_d[k], Some(|m, k, v| m.m.r_d[k] = v))
-        .real_vec3("v_d", "m/s", "Measured deputy velocity, ECI (used by formulation 1)", Input, false, |m, k| m.m.v_d[k], Some(|m, k, v| m.m.v_d[k] = v))
+        .real_vec3("rho", "m", "Measured deputy position relative to the chief, Hill frame", Input, false, |m, k| m.measured[(k, 0)], Some(|m, k, v| m.measured[(k, 0)] = v))
+        .real_vec3("rhodot", "m/s", "Measured deputy velocity relative to the chief, Hill frame", Input, false, |m, k| m.measured[(k, 1)], Some(|m, k, v| m.measured[(k, 1)] = v))
+        .real_vec3("r_c", "m", "Measured chief position, ECI", Input, false, |m, k| m.measured[(k, 2)], Some(|m, k, v| m.measured[(k, 2)] = v))
+        .real_vec3("v_c", "m/s", "Measured chief velocity, ECI", Input, false, |m, k| m.measured[(k, 3)], Some(|m, k, v| m.measured[(k, 3)] = v))
+        .real_vec3("r_d", "m", "Measured deputy position, ECI (used by formulation 1)", Input, false, |m, k| m.measured[(k, 4)], Some(|m, k, v| m.measured[(k, 4)] = v))
+        .real_vec3("v_d", "m/s", "Measured deputy velocity, ECI (used by formulation 1)", Input, false, |m, k| m.measured[(k, 5)], Some(|m, k, v| m.measured[(k, 5)] = v))
+        .run(18, |m| m.measured.as_slice(), Some(|m| m.measured.as_mut_slice()))
         .real("next_impulse_time", "s", "Time of the next impulse after this point (when none is left: the end of the design window; the largest double for the asymptotic LQR, which has no horizon)", Output, |m, _| m.out.next_impulse, None)
         .discrete(1)
         .feedthrough(1, Feedthrough::All)
         .real("q_m", "C/kg", "Commanded specific charge (eq. 20a), with P(t+) and the post-impulse error at an impulse time", Output, |m, _| m.out.cmd.q_m, None)
         .real_vec3("dv", "m/s", "Commanded impulse in the Hill frame (eq. 20b); non-zero only at the communication point of an impulse", Output, true, |m, k| m.out.cmd.dv[k], None)
+        .run(3, |m| m.out.cmd.dv.as_slice(), None)
         .integer("impulse_count", "Number of impulses commanded so far, including one at this point (wire to the plant's impulse_count)", Output, None, None, |m| m.fired as i64 + m.out.pending as i64, None)
         .real_vec3("e_pos", "m", "Tracking error rho - rho_ref (eq. 17), before any impulse at this point", Output, false, |m, k| m.out.cmd.e_minus[k], None)
         .real_vec3("e_vel", "m/s", "Tracking error rhodot - rhodot_ref (eq. 17), before any impulse at this point", Output, false, |m, k| m.out.cmd.e_minus[k + 3], None)
+        .run(6, |m| m.out.cmd.e_minus.as_slice(), None)
         .real_vec3("rho_ref", "m", "Reference relative position (eq. 12 or 14), Hill frame", Output, false, |m, k| m.out.cmd.rho_ref[k], None)
+        .run(3, |m| m.out.cmd.rho_ref.as_slice(), None)
         .real_vec3("rhodot_ref", "m/s", "Reference relative velocity (eq. 13 or 15), Hill frame", Output, false, |m, k| m.out.cmd.rho_dot_ref[k], None)
+        .run(3, |m| m.out.cmd.rho_dot_ref.as_slice(), None)
         .real("J_running", "1", "Hybrid cost of eq. 18 accrued so far (trapezoid over communication points), without the terminal term", Output, |m, _| m.cost.running(&m.out.cmd), None)
         .real("J", "1", "J_running plus the terminal term 1/2 e^T S e at this point (equals eq. 18 at t_f)", Output, |m, _| m.cost.total(&m.out.cmd), None)
         .real("x_a", "m", "Mean-element error x = (z_d - z_c) - dz_r, semimajor axis (formulation 1, eq. 7)", Output, |m, _| m.out.cmd.x[0], None)
@@ -162,6 +177,7 @@ fn table() -> Vec<Variable<ControllerModel>> {
         .real("x_q1", "1", "Mean-element error, q1 (formulation 1)", Output, |m, _| m.out.cmd.x[3], None)
         .real("x_q2", "1", "Mean-element error, q2 (formulation 1)", Output, |m, _| m.out.cmd.x[4], None)
         .real("x_lambda", "rad", "Mean-element error, mean latitude (formulation 1)", Output, |m, _| m.out.cmd.x[5], None)
+        .run(6, |m| m.out.cmd.x.as_slice(), None)
         .feedthrough(25, Feedthrough::All);
     t.build()
 }
@@ -174,7 +190,7 @@ impl Model for ControllerModel {
     fn new() -> Self {
         Self {
             p: ControllerParams::default(),
-            m: Measurement::default(),
+            measured: Matrix3x6::zeros(),
             plan: None,
             needs_deputy: false,
             t: 0.0,
@@ -227,8 +243,9 @@ impl Model for ControllerModel {
         let schedule = plan.schedule();
         let due = schedule.due(self.fired, self.t);
         let next = |pending: bool| schedule.time(self.fired + pending as usize).unwrap_or(plan.window_end());
-        self.out = if self.m.usable(self.needs_deputy) {
-            let cmd = plan.law().command(self.t, &self.m, due);
+        let m = self.measurement();
+        self.out = if m.usable(self.needs_deputy) {
+            let cmd = plan.law().command(self.t, &m, due);
             Outputs { cmd, pending: due.is_some(), next_impulse: next(due.is_some()), valid: true }
         } else {
             // No measurement yet: command nothing, keep any due impulse pending.
