@@ -72,5 +72,12 @@ fn main() {
         println!(
             "closed loop without the C ABI, comm step {h} s, {n} steps: {total:.3} s (of which design {design:.3} s)"
         );
+        // A fingerprint of the results (the final measurement and the controller's J, bit for
+        // bit), so that a speed change that alters them shows.
+        plant.get_reals(&p_out, &mut m).unwrap();
+        let mut j = [0.0];
+        ctrl.get_reals(&[vr::<ControllerModel>("J")], &mut j).unwrap();
+        let fold = m.iter().chain(&j).fold(0u64, |a, v| a.rotate_left(7) ^ v.to_bits());
+        println!("  final state and J fingerprint {fold:016x} (J = {:.15e}, rho_x = {:.15e} m)", j[0], m[0]);
     }
 }

@@ -209,15 +209,26 @@ impl Forces {
         x: &State,
         b: Option<Vector3<f64>>,
     ) -> (State, Vector3<f64>) {
-        let (r_c, v_c, rho, rho_dot) = split(x);
-        let r_d = r_c + rho;
-        let v_d = v_c + rho_dot;
+        let (d, b) = self.parts_derivative_in_field(o, q_m, &Parts::of(x), b);
+        (d.state(), b)
+    }
+
+    /// [`Forces::derivative_in_field`] over the state's parts.
+    pub fn parts_derivative_in_field(
+        &self,
+        o: &Orientation,
+        q_m: f64,
+        x: &Parts,
+        b: Option<Vector3<f64>>,
+    ) -> (Parts, Vector3<f64>) {
+        let r_d = x.r_c + x.rho;
+        let v_d = x.v_c + x.rho_dot;
         let b = b.unwrap_or_else(|| self.field.field_at(o, &r_d));
-        let a_c = self.gravity(&r_c);
+        let a_c = self.gravity(&x.r_c);
         let f =
             if !self.lorentz || q_m == 0.0 { Vector3::zeros() } else { self.lorentz_in(q_m, &b, &r_d, &v_d) };
         let a_rel = self.gravity(&r_d) - a_c + f;
-        (join(&v_c, &a_c, &rho_dot, &a_rel), b)
+        (Parts { r_c: x.v_c, v_c: a_c, rho: x.rho_dot, rho_dot: a_rel }, b)
     }
 
     /// Time derivative of the state (eq. 6a and eq. 7 with f_ct from eq. 9a), q̂ held constant.
@@ -228,11 +239,54 @@ impl Forces {
     /// As [`Forces::derivative`], for the field orientation at t already computed (RK4's two
     /// midpoint stages share it).
     pub fn derivative_at(&self, o: &Orientation, q_m: f64, x: &State) -> State {
-        let (r_c, v_c, rho, rho_dot) = split(x);
-        let r_d = r_c + rho;
-        let v_d = v_c + rho_dot;
-        let a_c = self.gravity(&r_c);
+        self.parts_derivative_at(o, q_m, &Parts::of(x)).state()
+    }
+
+    /// [`Forces::derivative_at`] over the state's parts (eq. 6a, 7, 9a): the same operations on
+    /// the same values, so the same bits, without a 12-vector built and taken apart per stage.
+    pub fn parts_derivative_at(&self, o: &Orientation, q_m: f64, x: &Parts) -> Parts {
+        let r_d = x.r_c + x.rho;
+        let v_d = x.v_c + x.rho_dot;
+        let a_c = self.gravity(&x.r_c);
         let a_rel = self.gravity(&r_d) - a_c + self.lorentz_at(o, q_m, &r_d, &v_d);
-        join(&v_c, &a_c, &rho_dot, &a_rel)
+        Parts { r_c: x.v_c, v_c: a_c, rho: x.rho_dot, rho_dot: a_rel }
+    }
+}
+
+/// A state [`State`] (or its derivative) as its four 3-vectors (r_c, v_c, ρ_G, ρ̇_G): RK4 works
+/// on these, so that each stage's derivative and combination is written over the parts the
+/// equations of motion use instead of being split from and joined into a 12-vector.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Parts {
+    /// Chief position r_c (or its rate).
+    pub r_c: Vector3<f64>,
+    /// Chief velocity v_c (or its rate).
+    pub v_c: Vector3<f64>,
+    /// Relative position ρ_G (or its rate).
+    pub rho: Vector3<f64>,
+    /// Relative velocity ρ̇_G (or its rate).
+    pub rho_dot: Vector3<f64>,
+}
+
+impl Parts {
+    /// The parts of a state.
+    pub fn of(x: &State) -> Self {
+        let (r_c, v_c, rho, rho_dot) = split(x);
+        Self { r_c, v_c, rho, rho_dot }
+    }
+
+    /// The state of these parts.
+    pub fn state(&self) -> State {
+        join(&self.r_c, &self.v_c, &self.rho, &self.rho_dot)
+    }
+
+    /// self + k s, element by element (the same operations as on the 12-vectors).
+    pub fn plus_scaled(&self, k: &Parts, s: f64) -> Self {
+        Self {
+            r_c: self.r_c + k.r_c * s,
+            v_c: self.v_c + k.v_c * s,
+            rho: self.rho + k.rho * s,
+            rho_dot: self.rho_dot + k.rho_dot * s,
+        }
     }
 }

@@ -10,8 +10,9 @@
 //!   therefore integrate the autonomous system [x; t] with ṫ = 1, for which the stage times
 //!   are never used.
 
-use super::dynamics::{Forces, State};
-use nalgebra::SVector;
+use super::dynamics::{EarthRotation, Field, FieldModel, Forces, Orientation, Parts, State};
+use crate::astro::magnetic_field::Dipole;
+use nalgebra::{SVector, Vector3};
 use ode_solvers::dop_shared::{OutputType, System};
 use ode_solvers::dop853::Dop853;
 
@@ -32,17 +33,94 @@ impl Default for Integrator {
 
 /// One classical RK4 step of length h.
 pub fn rk4_step(forces: &Forces, q_m: f64, t: f64, x: &State, h: f64) -> State {
+    rk4_step_parts(forces, q_m, t, &Parts::of(x), h, &forces.field.orientation(t)).0.state()
+}
+
+/// One classical RK4 step of length h over the state's parts, from the field orientation `start`
+/// at t (the caller's, e.g. the previous step's end); returns the new parts and the orientation at
+/// t + h, which the next step starting at that same time value reuses. The same operations as on
+/// 12-vectors, so the same bits; the Earth rotation's sin/cos is taken twice per step (t + h/2,
+/// t + h) instead of three times.
+pub fn rk4_step_parts(
+    forces: &Forces,
+    q_m: f64,
+    t: f64,
+    x: &Parts,
+    h: f64,
+    start: &Orientation,
+) -> (Parts, Orientation) {
     let mid = forces.field.orientation(t + 0.5 * h);
-    let k1 = forces.derivative(t, q_m, x);
+    let end = forces.field.orientation(t + h);
+    let k1 = forces.parts_derivative_at(start, q_m, x);
     let (k2, k3) = if forces.reuse_midpoint_field {
-        let (k2, b) = forces.derivative_in_field(&mid, q_m, &(x + k1 * (0.5 * h)), None);
-        (k2, forces.derivative_in_field(&mid, q_m, &(x + k2 * (0.5 * h)), Some(b)).0)
+        let (k2, b) = forces.parts_derivative_in_field(&mid, q_m, &x.plus_scaled(&k1, 0.5 * h), None);
+        (k2, forces.parts_derivative_in_field(&mid, q_m, &x.plus_scaled(&k2, 0.5 * h), Some(b)).0)
     } else {
-        let k2 = forces.derivative_at(&mid, q_m, &(x + k1 * (0.5 * h)));
-        (k2, forces.derivative_at(&mid, q_m, &(x + k2 * (0.5 * h))))
+        let k2 = forces.parts_derivative_at(&mid, q_m, &x.plus_scaled(&k1, 0.5 * h));
+        (k2, forces.parts_derivative_at(&mid, q_m, &x.plus_scaled(&k2, 0.5 * h)))
     };
-    let k4 = forces.derivative(t + h, q_m, &(x + k3 * h));
-    x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+    let k4 = forces.parts_derivative_at(&end, q_m, &x.plus_scaled(&k3, h));
+    let w = h / 6.0;
+    let sum = |a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>, d: &Vector3<f64>| {
+        (a + b * 2.0 + c * 2.0 + d) * w
+    };
+    let next = Parts {
+        r_c: x.r_c + sum(&k1.r_c, &k2.r_c, &k3.r_c, &k4.r_c),
+        v_c: x.v_c + sum(&k1.v_c, &k2.v_c, &k3.v_c, &k4.v_c),
+        rho: x.rho + sum(&k1.rho, &k2.rho, &k3.rho, &k4.rho),
+        rho_dot: x.rho_dot + sum(&k1.rho_dot, &k2.rho_dot, &k3.rho_dot, &k4.rho_dot),
+    };
+    (next, end)
+}
+
+/// The field orientation at one time value, kept from one RK4 step's end for the next step's
+/// start and the plant's outputs there: [`Field::orientation`] is a function of t and of the
+/// field's dipole, model kind and Earth rotation, so it is reused only for the same bits of t and
+/// an equal field. A cache, not state: it never takes part in a comparison (`==` is always true).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct OrientationMemo(Option<MemoEntry>);
+
+#[derive(Clone, Copy, Debug)]
+struct MemoEntry {
+    t: u64,
+    dipole: Dipole,
+    rotation: EarthRotation,
+    igrf: bool,
+    orientation: Orientation,
+}
+
+impl PartialEq for OrientationMemo {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl OrientationMemo {
+    /// The orientation of `field` at t: the kept one when it was kept for these t and field.
+    pub fn orientation(&self, field: &Field, t: f64) -> Orientation {
+        match &self.0 {
+            Some(e)
+                if e.t == t.to_bits()
+                    && e.igrf == matches!(field.model, FieldModel::Igrf { .. })
+                    && e.rotation == field.rotation
+                    && e.dipole == field.dipole =>
+            {
+                e.orientation
+            }
+            _ => field.orientation(t),
+        }
+    }
+
+    /// Keeps `orientation` as the orientation of `field` at t.
+    pub fn keep(&mut self, field: &Field, t: f64, orientation: Orientation) {
+        self.0 = Some(MemoEntry {
+            t: t.to_bits(),
+            dipole: field.dipole,
+            rotation: field.rotation,
+            igrf: matches!(field.model, FieldModel::Igrf { .. }),
+            orientation,
+        });
+    }
 }
 
 /// Number of equal RK4 substeps used for a communication step H with maximum step h.
@@ -84,15 +162,36 @@ pub fn advance(
     x: &State,
     big_h: f64,
 ) -> Result<State, String> {
+    advance_with(forces, integrator, memory, &mut OrientationMemo::default(), q_m, t, x, big_h)
+}
+
+/// As [`advance`], the field orientation of each RK4 substep's start taken from `memo` (the
+/// previous substep's or communication step's end, when at the same time value) and the last
+/// end kept there: the same bits as [`advance`].
+#[allow(clippy::too_many_arguments)]
+pub fn advance_with(
+    forces: &Forces,
+    integrator: &Integrator,
+    memory: &mut AdaptiveMemory,
+    memo: &mut OrientationMemo,
+    q_m: f64,
+    t: f64,
+    x: &State,
+    big_h: f64,
+) -> Result<State, String> {
     match *integrator {
         Integrator::Rk4 { step } => {
             let n = rk4_substeps(big_h, step);
             let h = big_h / n as f64;
-            let mut y = *x;
+            let mut y = Parts::of(x);
             for k in 0..n {
-                y = rk4_step(forces, q_m, t + k as f64 * h, &y, h);
+                let tk = t + k as f64 * h;
+                let start = memo.orientation(&forces.field, tk);
+                let (next, end) = rk4_step_parts(forces, q_m, tk, &y, h, &start);
+                memo.keep(&forces.field, tk + h, end);
+                y = next;
             }
-            Ok(y)
+            Ok(y.state())
         }
         Integrator::Dop853 { rel_tol, abs_tol } => {
             let h0 = memory.last_step.min(big_h);
@@ -123,5 +222,140 @@ pub fn advance(
             let y = solver.y_out().last().ok_or_else(|| "DOP853 returned no state".to_string())?;
             Ok(y.fixed_rows::<12>(0).into_owned())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::astro::epoch::StartEpoch;
+    use crate::astro::igrf::Coefficients;
+    use crate::astro::magnetic_field::DipoleParams;
+    use crate::plant::dynamics::EarthRotation;
+
+    /// RK4 as it was written before [`rk4_step_parts`], over 12-vectors with the orientation at
+    /// t, t + h/2 and t + h evaluated in every step: the reference the parts form is checked
+    /// against.
+    fn rk4_step_reference(forces: &Forces, q_m: f64, t: f64, x: &State, h: f64) -> State {
+        let reference = |o: &Orientation, x: &State, b: Option<Vector3<f64>>| {
+            use crate::plant::dynamics::{join, split};
+            let (r_c, v_c, rho, rho_dot) = split(x);
+            let (r_d, v_d) = (r_c + rho, v_c + rho_dot);
+            let b = b.unwrap_or_else(|| forces.field.field_at(o, &r_d));
+            let a_c = forces.gravity(&r_c);
+            let f = if !forces.lorentz || q_m == 0.0 {
+                Vector3::zeros()
+            } else {
+                let v_rel = crate::astro::lorentz::relative_velocity(&forces.field.omega_vec(), &r_d, &v_d);
+                crate::astro::lorentz::acceleration(q_m, &v_rel, &b)
+            };
+            (join(&v_c, &a_c, &rho_dot, &(forces.gravity(&r_d) - a_c + f)), b)
+        };
+        let mid = forces.field.orientation(t + 0.5 * h);
+        let k1 = reference(&forces.field.orientation(t), x, None).0;
+        let (k2, k3) = if forces.reuse_midpoint_field {
+            let (k2, b) = reference(&mid, &(x + k1 * (0.5 * h)), None);
+            (k2, reference(&mid, &(x + k2 * (0.5 * h)), Some(b)).0)
+        } else {
+            let k2 = reference(&mid, &(x + k1 * (0.5 * h)), None).0;
+            (k2, reference(&mid, &(x + k2 * (0.5 * h)), None).0)
+        };
+        let k4 = reference(&forces.field.orientation(t + h), &(x + k3 * h), None).0;
+        x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+    }
+
+    fn initial() -> State {
+        use crate::astro::kepler::{self, Elements};
+        let el = Elements { a: 7.092e6, e: 0.1, i: 1.2, raan: 0.785, argp: 0.785, nu: 0.3 };
+        let (r, v) = kepler::elements_to_state(3.986_004_418e14, &el);
+        crate::plant::dynamics::join(
+            &r,
+            &v,
+            &Vector3::new(700.0, -1500.0, 900.0),
+            &Vector3::new(0.4, -0.2, 0.9),
+        )
+    }
+
+    /// Over 3000 communication steps of 0.1 s (one substep each, the memo carrying the end's
+    /// orientation to the next start) and 300 of 0.35 s (four substeps each), the plant's path
+    /// [`advance_with`] gives the same bits as the reference RK4, for the dipole with uniform and
+    /// ERA rotation, with and without the midpoint reuse, with IGRF, uncharged and charged; and the
+    /// memo's field at the end equals a fresh evaluation bit for bit.
+    #[test]
+    fn parts_and_carried_orientation_give_the_reference_bits() {
+        let dipole = Forces {
+            field: DipoleParams { greenwich0: 0.3, ..Default::default() }.into(),
+            ..Default::default()
+        };
+        let era = Forces {
+            field: Field {
+                rotation: EarthRotation::Era(StartEpoch::from_julian_date_utc(2_461_041.5).unwrap()),
+                ..dipole.field
+            },
+            ..dipole
+        };
+        let igrf = Forces {
+            field: Field {
+                model: FieldModel::Igrf { coefficients: Coefficients::at(2026.0).unwrap(), degree: 13 },
+                ..era.field
+            },
+            reuse_midpoint_field: true,
+            ..era
+        };
+        let cases = [
+            (dipole, 3e-4),
+            (Forces { reuse_midpoint_field: true, ..dipole }, 3e-4),
+            (era, -2e-3),
+            (Forces { lorentz: false, j2: false, ..dipole }, 3e-4),
+            (dipole, 0.0),
+            (igrf, 1e-3),
+        ];
+        for (c, (forces, q_m)) in cases.into_iter().enumerate() {
+            for (big_h, steps) in [(0.1, 3000), (0.35, 300)] {
+                if matches!(forces.field.model, FieldModel::Igrf { .. }) && steps > 300 {
+                    continue;
+                }
+                let integrator = Integrator::Rk4 { step: 0.1 };
+                let (mut memory, mut memo) = (AdaptiveMemory::default(), OrientationMemo::default());
+                let (mut x, mut y, mut t) = (initial(), initial(), 17.0);
+                for _ in 0..steps {
+                    x = advance_with(&forces, &integrator, &mut memory, &mut memo, q_m, t, &x, big_h)
+                        .unwrap();
+                    let n = rk4_substeps(big_h, 0.1);
+                    let h = big_h / n as f64;
+                    for k in 0..n {
+                        y = rk4_step_reference(&forces, q_m, t + k as f64 * h, &y, h);
+                    }
+                    t += big_h;
+                }
+                for i in 0..12 {
+                    assert_eq!(x[i].to_bits(), y[i].to_bits(), "case {c}, H = {big_h}, component {i}");
+                }
+                let r = x.fixed_rows::<3>(0) + x.fixed_rows::<3>(6);
+                let (kept, fresh) = (
+                    forces.field.field_at(&memo.orientation(&forces.field, t), &r),
+                    forces.field.field(t, &r),
+                );
+                assert_eq!(kept.map(f64::to_bits), fresh.map(f64::to_bits), "case {c}, H = {big_h}");
+            }
+        }
+    }
+
+    /// The memo gives its orientation only for the same time bits and an equal field.
+    #[test]
+    fn memo_is_keyed_on_time_and_field() {
+        let f: Field = DipoleParams::default().into();
+        let g: Field = DipoleParams { greenwich0: 0.1, ..Default::default() }.into();
+        let mut memo = OrientationMemo::default();
+        let fake = Orientation { angle: 9.0, axis: Vector3::new(1.0, 2.0, 3.0) };
+        memo.keep(&f, 5.0, fake);
+        assert_eq!(memo.orientation(&f, 5.0), fake);
+        assert_eq!(memo.orientation(&f, 5.000_000_000_000_001), f.orientation(5.000_000_000_000_001));
+        assert_eq!(memo.orientation(&g, 5.0), g.orientation(5.0));
+        let i = Field {
+            model: FieldModel::Igrf { coefficients: Coefficients::at(2026.0).unwrap(), degree: 1 },
+            ..f
+        };
+        assert_eq!(memo.orientation(&i, 5.0), i.orientation(5.0));
     }
 }

@@ -7,7 +7,7 @@ pub mod integrator;
 use crate::astro::hill_frame::HillFrame;
 use crate::astro::kepler::{self, Elements};
 use dynamics::{Forces, State, join, split};
-use integrator::{AdaptiveMemory, Integrator};
+use integrator::{AdaptiveMemory, Integrator, OrientationMemo};
 use nalgebra::Vector3;
 
 /// What the plant receives at a communication point.
@@ -72,6 +72,10 @@ pub struct Plant {
     pub memory: AdaptiveMemory,
     /// Actuator errors between the commanded inputs and what acts.
     pub actuator: Actuator,
+    /// The field orientation at the end of the last RK4 step: the next step's start and the
+    /// outputs' field at the deputy take it when their time is that same value (a cache, equal
+    /// in any comparison).
+    orientation_memo: OrientationMemo,
 }
 
 impl Plant {
@@ -111,6 +115,7 @@ impl Plant {
             last_impulse_count: 0,
             memory: AdaptiveMemory::default(),
             actuator: Actuator::default(),
+            orientation_memo: OrientationMemo::default(),
         }
     }
 
@@ -140,7 +145,8 @@ impl Plant {
 
     /// Field at the deputy [T], ECI.
     pub fn field_at_deputy(&self) -> Vector3<f64> {
-        self.forces.field.field(self.t, &self.deputy().0)
+        let field = &self.forces.field;
+        field.field_at(&self.orientation_memo.orientation(field, self.t), &self.deputy().0)
     }
 
     /// Applies an impulse Δv given in the Hill frame: ρ̇_H jumps by Δv (eq. 10b), i.e. the
@@ -170,10 +176,11 @@ impl Plant {
     /// integration with the acting specific charge (the actuator's scale × q̂) held constant.
     pub fn step(&mut self, inputs: &PlantInputs, h: f64) -> Result<(), String> {
         self.apply_commanded_impulse(inputs);
-        self.x = integrator::advance(
+        self.x = integrator::advance_with(
             &self.forces,
             &self.integrator,
             &mut self.memory,
+            &mut self.orientation_memo,
             self.actuator.charge(inputs.q_m),
             self.t,
             &self.x,
