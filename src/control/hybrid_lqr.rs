@@ -2,7 +2,7 @@
 //! the continuous charge law (eq. 20a) and the impulse law (eq. 20b) over the stored hybrid
 //! Riccati solution (eq. 19) of one design window.
 
-use super::law::{Command, ControlLaw, Measurement, quad};
+use super::law::{Command, ControlLaw, Measurement, QuadForm, quad};
 use super::linear_model::{CartesianModel, InputTable, KeplerOrbit, b_ds};
 use super::mean_element_model::MeanElementModel;
 use super::reference;
@@ -191,6 +191,22 @@ pub struct HybridLqr {
     ///
     /// [`linear_model::MAX_INPUT_TABLE_NODES`]: super::linear_model::MAX_INPUT_TABLE_NODES
     pub input_table: Option<InputTable>,
+    /// Q_ct, Q_ds and S of `weights` prepared for the cost densities of eq. 18 at every point
+    /// (the paper's block-diagonal weights take the diagonal path).
+    forms: CostForms,
+}
+
+/// The weight matrices of eq. 18's quadratic forms, prepared once per design.
+struct CostForms {
+    q_ct: QuadForm,
+    q_ds: QuadForm,
+    s: QuadForm,
+}
+
+impl CostForms {
+    fn new(w: &Weights) -> Self {
+        Self { q_ct: QuadForm::new(&w.q_ct), q_ds: QuadForm::new(&w.q_ds), s: QuadForm::new(&w.s) }
+    }
 }
 
 impl HybridLqr {
@@ -227,6 +243,7 @@ impl HybridLqr {
             t_f: window.end,
             riccati,
             input_table,
+            forms: CostForms::new(&weights),
         }
     }
 
@@ -332,6 +349,8 @@ impl HybridLqr {
             e_plus[3 + k] += dv[k];
         }
         let w = &self.weights;
+        let f = &self.forms;
+        debug_assert!(f.q_ct == QuadForm::new(&w.q_ct) && f.q_ds == QuadForm::new(&w.q_ds));
         let q_m = charge(&e_plus);
         Command {
             e_minus,
@@ -340,10 +359,10 @@ impl HybridLqr {
             rho_dot_ref,
             q_m,
             dv,
-            state_cost: [quad(&w.q_ct, &e_minus), quad(&w.q_ct, &e_plus)],
+            state_cost: [f.q_ct.eval(&e_minus), f.q_ct.eval(&e_plus)],
             input_cost: w.r_ct * q_m * q_m,
-            impulse_cost: quad(&w.q_ds, &e_minus) + (dv.transpose() * w.r_ds * dv)[0],
-            terminal: quad(&w.s, &e_minus),
+            impulse_cost: f.q_ds.eval(&e_minus) + (dv.transpose() * w.r_ds * dv)[0],
+            terminal: f.s.eval(&e_minus),
         }
     }
 }

@@ -96,6 +96,53 @@ impl ContinuousProblem<'_> {
     }
 }
 
+/// Eq. 19a's right-hand side prepared for the fixed A_ct of one pass: A's nonzero entries by
+/// column, so that P A and Aᵀ P take the products of those only (8 of 36 for the HCW A_ct of
+/// eq. 11), each sum in the index order of a dense product. The products skipped are exact zeros
+/// for a finite P, and adding them leaves a sum that starts at +0 as it is, so this gives
+/// [`ContinuousProblem::p_dot_with`]'s bits (checked in the tests); a non-finite P takes that one.
+struct PreparedRate<'a> {
+    cont: &'a ContinuousProblem<'a>,
+    /// Column j's nonzero (row, value) pairs in row order, `len[j]` of them.
+    cols: [[(usize, f64); 6]; 6],
+    len: [usize; 6],
+}
+
+impl<'a> PreparedRate<'a> {
+    fn new(cont: &'a ContinuousProblem<'a>) -> Self {
+        let (mut cols, mut len) = ([[(0, 0.0); 6]; 6], [0; 6]);
+        for j in 0..6 {
+            for k in 0..6 {
+                if cont.a[(k, j)] != 0.0 {
+                    cols[j][len[j]] = (k, cont.a[(k, j)]);
+                    len[j] += 1;
+                }
+            }
+        }
+        Self { cont, cols, len }
+    }
+
+    /// Ṗ of eq. 19a for B_ct = b.
+    fn p_dot(&self, b: &Vector6<f64>, p: &Matrix6<f64>) -> Matrix6<f64> {
+        if !p.iter().all(|v| v.is_finite()) {
+            return self.cont.p_dot_with(b, p);
+        }
+        let pb = p * b;
+        let col = |j: usize| &self.cols[j][..self.len[j]];
+        Matrix6::from_fn(|i, j| {
+            let mut pa = 0.0;
+            for &(k, a) in col(j) {
+                pa += p[(i, k)] * a;
+            }
+            let mut ap = 0.0;
+            for &(k, a) in col(i) {
+                ap += a * p[(k, j)];
+            }
+            -(pa + ap - pb[i] * pb[j] / self.cont.r + self.cont.q[(i, j)])
+        })
+    }
+}
+
 /// The discrete-time problem data at the impulses (eq. 10b, 19b).
 pub struct ImpulseProblem {
     /// Impulse input matrix B_ds.
@@ -512,6 +559,7 @@ impl HybridRiccati {
         bounds.insert(0, 0.0);
         bounds.push(t_f);
         let mut p = *s;
+        let rate = PreparedRate::new(cont);
         let mut segments = Vec::with_capacity(bounds.len() - 1);
         for w in bounds.windows(2).rev() {
             let (ta, tb) = (w[0], w[1]);
@@ -523,7 +571,7 @@ impl HybridRiccati {
             // twice per step instead of three times and once more per node.
             let mut b_end = (cont.b)(tb);
             let mut nodes = vec![pack(&p); n + 1];
-            let mut rates = vec![pack(&cont.p_dot_with(&b_end, &p)); n + 1];
+            let mut rates = vec![pack(&rate.p_dot(&b_end, &p)); n + 1];
             let d = -hs / m as f64;
             for k in (0..n).rev() {
                 for j in 0..m {
@@ -533,10 +581,10 @@ impl HybridRiccati {
                             // B_ct at the three distinct stage times, each evaluated once.
                             let (b0, bm, b1) = (b_end, (cont.b)(t + 0.5 * d), (cont.b)(t + d));
                             b_end = b1;
-                            let k1 = cont.p_dot_with(&b0, &p);
-                            let k2 = cont.p_dot_with(&bm, &(p + k1 * (0.5 * d)));
-                            let k3 = cont.p_dot_with(&bm, &(p + k2 * (0.5 * d)));
-                            let k4 = cont.p_dot_with(&b1, &(p + k3 * d));
+                            let k1 = rate.p_dot(&b0, &p);
+                            let k2 = rate.p_dot(&bm, &(p + k1 * (0.5 * d)));
+                            let k3 = rate.p_dot(&bm, &(p + k2 * (0.5 * d)));
+                            let k4 = rate.p_dot(&b1, &(p + k3 * d));
                             p += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (d / 6.0);
                             p = (p + p.transpose()) * 0.5;
                         }
@@ -547,7 +595,7 @@ impl HybridRiccati {
                     b_end = (cont.b)(ta + k as f64 * hs);
                 }
                 nodes[k] = pack(&p);
-                rates[k] = pack(&cont.p_dot_with(&b_end, &p));
+                rates[k] = pack(&rate.p_dot(&b_end, &p));
             }
             segments.push(Segment { t0: ta, h: hs, p: nodes, p_dot: rates });
             if ta > 0.0 {
@@ -578,14 +626,28 @@ impl HybridRiccati {
     }
 
     /// The packed P at time t on `side`; only the `entries` are interpolated (the others are left
-    /// 0 between nodes).
-    fn packed(&self, t: f64, side: Side, entries: &[usize]) -> Packed {
+    /// 0 between nodes). The segment, node and Hermite weights are found once, and h10·h and
+    /// h11·h are formed once for all entries (the products the per-entry sums of
+    /// [`HybridRiccati::packed_reference`] take first, so the same bits).
+    fn packed<const N: usize>(&self, t: f64, side: Side, entries: &[usize; N]) -> Packed {
         if t <= 0.0
             && side == Side::Before
             && let Some(p) = &self.p0_minus
         {
             return *p;
         }
+        let (s, k, [h00, h10, h01, h11]) = self.hermite(t, side);
+        let (w10, w11) = (h10 * s.h, h11 * s.h);
+        let (p0, d0, p1, d1) = (&s.p[k], &s.p_dot[k], &s.p[k + 1], &s.p_dot[k + 1]);
+        let mut out = [0.0; 21];
+        for &j in entries {
+            out[j] = h00 * p0[j] + w10 * d0[j] + h01 * p1[j] + w11 * d1[j];
+        }
+        out
+    }
+
+    /// The segment, node k and cubic Hermite weights (h00, h10, h01, h11) of P at t on `side`.
+    fn hermite(&self, t: f64, side: Side) -> (&Segment, usize, [f64; 4]) {
         let t = t.clamp(0.0, self.t_f);
         // The segment whose [t0, t1) holds t; at a boundary Before means the earlier segment.
         let idx = self.segments.partition_point(|s| s.t0 <= t);
@@ -597,12 +659,26 @@ impl HybridRiccati {
         let x = ((t - s.t0) / s.h).clamp(0.0, (s.p.len() - 1) as f64);
         let k = (x.floor() as usize).min(s.p.len() - 2);
         let u = x - k as f64;
-        let (h00, h10, h01, h11) = (
+        let w = [
             (1.0 + 2.0 * u) * (1.0 - u) * (1.0 - u),
             u * (1.0 - u) * (1.0 - u),
             u * u * (3.0 - 2.0 * u),
             u * u * (u - 1.0),
-        );
+        ];
+        (s, k, w)
+    }
+
+    /// [`HybridRiccati::packed`] as it was first written (the weights times h inside every
+    /// entry's sum): the reference the hoisted form is checked against.
+    #[cfg(test)]
+    fn packed_reference(&self, t: f64, side: Side, entries: &[usize]) -> Packed {
+        if t <= 0.0
+            && side == Side::Before
+            && let Some(p) = &self.p0_minus
+        {
+            return *p;
+        }
+        let (s, k, [h00, h10, h01, h11]) = self.hermite(t, side);
         let mut out = [0.0; 21];
         for &j in entries {
             out[j] = h00 * s.p[k][j]
@@ -869,6 +945,61 @@ mod tests {
             for j in 0..6 {
                 assert_eq!(packed[packed_index(i, j)], m[(i, j)]);
             }
+        }
+    }
+
+    /// The hoisted interpolation gives the first form's bits, for all entries and the velocity
+    /// rows, on both sides, over the window, at the impulse times and past its ends.
+    #[test]
+    fn hoisted_interpolation_gives_the_reference_bits() {
+        let (r, impulses) = solve_paper2(RiccatiMethod::Rk4, 4, 1.0);
+        let mut times: Vec<f64> = (0..5000).map(|k| k as f64 * 2.3719 - 10.0).collect();
+        times.extend(&impulses);
+        times.extend(impulses.iter().map(|t| t + 1e-7));
+        for t in times {
+            for side in [Side::Before, Side::After] {
+                let (a, b) = (r.packed(t, side, &ALL_ENTRIES), r.packed_reference(t, side, &ALL_ENTRIES));
+                assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "t = {t} ({side:?})");
+                let (a, b) = (
+                    r.packed(t, side, &VELOCITY_ROW_ENTRIES),
+                    r.packed_reference(t, side, &VELOCITY_ROW_ENTRIES),
+                );
+                assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "t = {t} ({side:?})");
+            }
+        }
+    }
+
+    /// The prepared rate of eq. 19a gives [`ContinuousProblem::p_dot_with`]'s bits: for the
+    /// paper 2 A_ct and weights with symmetric and general P over several decades, for a dense
+    /// random A, and for a non-finite P (the fallback).
+    #[test]
+    fn prepared_rate_gives_the_reference_bits() {
+        let (model, _) = paper2();
+        let mut seed = 99u64;
+        let mut r = move || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let b0 = |_: f64| Vector6::zeros();
+        for dense in [false, true] {
+            let a = if dense { Matrix6::from_fn(|_, _| r()) } else { model.a_ct() };
+            let cont = ContinuousProblem { a, b: &b0, q: block(1e2, 1e5), r: 1e10 };
+            let rate = PreparedRate::new(&cont);
+            for k in 0..5000 {
+                let scale = 10f64.powf(8.0 * r() + 4.0);
+                let mut p = Matrix6::from_fn(|_, _| r() * scale);
+                if k % 2 == 0 {
+                    p = (p + p.transpose()) * 0.5;
+                }
+                let b = Vector6::new(0.0, 0.0, 0.0, r() * 1e-5, r() * 1e-5, r() * 1e-5);
+                let (got, want) = (rate.p_dot(&b, &p), cont.p_dot_with(&b, &p));
+                assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "dense {dense}, k {k}");
+            }
+            let mut p = block(1.0, 2.0);
+            p[(1, 4)] = f64::INFINITY;
+            let b = Vector6::new(0.0, 0.0, 0.0, 1e-6, 0.0, 0.0);
+            let (got, want) = (rate.p_dot(&b, &p), cont.p_dot_with(&b, &p));
+            assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits));
         }
     }
 }
