@@ -138,6 +138,12 @@ impl StartEpoch {
         JD_J2000 + self.days as f64 + (self.seconds + t) / SECONDS_PER_DAY
     }
 
+    /// The whole days and seconds from J2000.0 that [`StartEpoch::earth_rotation_angle`] reads
+    /// (all it depends on besides t).
+    pub fn rotation_origin(&self) -> (i64, f64) {
+        (self.days, self.seconds)
+    }
+
     /// Earth rotation angle θ [rad] in [0, 2π) t seconds after the start (IAU 2000, UT1 ≈ UTC).
     pub fn earth_rotation_angle(&self, t: f64) -> f64 {
         let s = self.seconds + t;

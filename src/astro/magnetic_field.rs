@@ -126,6 +126,11 @@ impl Dipole {
         self.axis_at_angle(self.params.greenwich0 + self.params.omega_e * t)
     }
 
+    /// The dipole axis m̂ in the Earth-fixed frame (what [`Dipole::axis_at_angle`] turns).
+    pub fn axis_earth_fixed(&self) -> Vector3<f64> {
+        self.axis_ef
+    }
+
     /// Dipole axis m̂ in ECI when the Earth-fixed frame is turned by `rotation_angle` [rad] about
     /// the common 3-axis (a Greenwich angle, or the IAU 2000 Earth rotation angle of an absolute
     /// epoch, [`crate::astro::epoch::StartEpoch::earth_rotation_angle`]).

@@ -11,7 +11,6 @@
 //!   are never used.
 
 use super::dynamics::{EarthRotation, Field, FieldModel, Forces, Orientation, Parts, State};
-use crate::astro::magnetic_field::Dipole;
 use nalgebra::{SVector, Vector3};
 use ode_solvers::dop_shared::{OutputType, System};
 use ode_solvers::dop853::Dop853;
@@ -83,9 +82,7 @@ pub struct OrientationMemo(Option<MemoEntry>);
 #[derive(Clone, Copy, Debug)]
 struct MemoEntry {
     t: u64,
-    dipole: Dipole,
-    rotation: EarthRotation,
-    igrf: bool,
+    key: [u64; 6],
     orientation: Orientation,
 }
 
@@ -95,31 +92,36 @@ impl PartialEq for OrientationMemo {
     }
 }
 
+/// The bits [`Field::orientation`] depends on besides t: the model kind (the axis is zero for
+/// IGRF), the rotation's kind and its constants (θ_g0 and ω_E, or the epoch's days and seconds
+/// from J2000.0), and the Earth-fixed dipole axis. Equal bits give the same computation.
+fn field_key(field: &Field) -> [u64; 6] {
+    let igrf = matches!(field.model, FieldModel::Igrf { .. }) as u64;
+    let (tag, a, b) = match field.rotation {
+        EarthRotation::Uniform => {
+            (igrf, field.dipole.params.greenwich0.to_bits(), field.dipole.params.omega_e.to_bits())
+        }
+        EarthRotation::Era(epoch) => {
+            let (days, seconds) = epoch.rotation_origin();
+            (igrf | 2, days as u64, seconds.to_bits())
+        }
+    };
+    let m = field.dipole.axis_earth_fixed();
+    [tag, a, b, m.x.to_bits(), m.y.to_bits(), m.z.to_bits()]
+}
+
 impl OrientationMemo {
     /// The orientation of `field` at t: the kept one when it was kept for these t and field.
     pub fn orientation(&self, field: &Field, t: f64) -> Orientation {
         match &self.0 {
-            Some(e)
-                if e.t == t.to_bits()
-                    && e.igrf == matches!(field.model, FieldModel::Igrf { .. })
-                    && e.rotation == field.rotation
-                    && e.dipole == field.dipole =>
-            {
-                e.orientation
-            }
+            Some(e) if e.t == t.to_bits() && e.key == field_key(field) => e.orientation,
             _ => field.orientation(t),
         }
     }
 
     /// Keeps `orientation` as the orientation of `field` at t.
     pub fn keep(&mut self, field: &Field, t: f64, orientation: Orientation) {
-        self.0 = Some(MemoEntry {
-            t: t.to_bits(),
-            dipole: field.dipole,
-            rotation: field.rotation,
-            igrf: matches!(field.model, FieldModel::Igrf { .. }),
-            orientation,
-        });
+        self.0 = Some(MemoEntry { t: t.to_bits(), key: field_key(field), orientation });
     }
 }
 
@@ -352,6 +354,16 @@ mod tests {
         assert_eq!(memo.orientation(&f, 5.0), fake);
         assert_eq!(memo.orientation(&f, 5.000_000_000_000_001), f.orientation(5.000_000_000_000_001));
         assert_eq!(memo.orientation(&g, 5.0), g.orientation(5.0));
+        let w: Field = DipoleParams { omega_e: 7.3e-5, ..Default::default() }.into();
+        assert_eq!(memo.orientation(&w, 5.0), w.orientation(5.0));
+        let tilt: Field = DipoleParams { coelevation: 3.0, ..Default::default() }.into();
+        assert_eq!(memo.orientation(&tilt, 5.0), tilt.orientation(5.0));
+        let era =
+            |jd| Field { rotation: EarthRotation::Era(StartEpoch::from_julian_date_utc(jd).unwrap()), ..f };
+        memo.keep(&era(2_461_041.5), 5.0, fake);
+        assert_eq!(memo.orientation(&era(2_461_041.5), 5.0), fake);
+        assert_eq!(memo.orientation(&era(2_461_041.75), 5.0), era(2_461_041.75).orientation(5.0));
+        assert_eq!(memo.orientation(&f, 5.0), f.orientation(5.0));
         let i = Field {
             model: FieldModel::Igrf { coefficients: Coefficients::at(2026.0).unwrap(), degree: 1 },
             ..f
