@@ -96,50 +96,64 @@ impl ContinuousProblem<'_> {
     }
 }
 
-/// Eq. 19a's right-hand side prepared for the fixed A_ct of one pass: A's nonzero entries by
-/// column, so that P A and Aᵀ P take the products of those only (8 of 36 for the HCW A_ct of
-/// eq. 11), each sum in the index order of a dense product. The products skipped are exact zeros
-/// for a finite P, and adding them leaves a sum that starts at +0 as it is, so this gives
-/// [`ContinuousProblem::p_dot_with`]'s bits (checked in the tests); a non-finite P takes that one.
+/// Eq. 19a's right-hand side prepared for the fixed A_ct of one pass. When A's nonzero entries
+/// lie on the HCW pattern of eq. 11 (A = [0 1; M N] with M = [· 0 0; 0 0 0; 0 0 ·] and
+/// N = [0 · 0; · 0 0; 0 0 0]), P A and Aᵀ P take the products of those 7 entries only, each sum
+/// from +0 in the index order of a dense product. The products skipped are exact zeros for a
+/// finite P, and adding them to a sum that starts at +0 leaves it as it is, so this gives
+/// [`ContinuousProblem::p_dot_with`]'s bits (checked in the tests); any other A, or a non-finite
+/// P, takes that one.
 struct PreparedRate<'a> {
     cont: &'a ContinuousProblem<'a>,
-    /// Column j's nonzero (row, value) pairs in row order, `len[j]` of them.
-    cols: [[(usize, f64); 6]; 6],
-    len: [usize; 6],
+    /// A on the HCW pattern: (a03, a14, a25, a30, a34, a43, a52).
+    hcw: Option<[f64; 7]>,
 }
+
+/// The entries of the HCW pattern, in the order of [`PreparedRate::hcw`].
+const HCW_PATTERN: [(usize, usize); 7] = [(0, 3), (1, 4), (2, 5), (3, 0), (3, 4), (4, 3), (5, 2)];
 
 impl<'a> PreparedRate<'a> {
     fn new(cont: &'a ContinuousProblem<'a>) -> Self {
-        let (mut cols, mut len) = ([[(0, 0.0); 6]; 6], [0; 6]);
-        for j in 0..6 {
-            for k in 0..6 {
-                if cont.a[(k, j)] != 0.0 {
-                    cols[j][len[j]] = (k, cont.a[(k, j)]);
-                    len[j] += 1;
-                }
-            }
-        }
-        Self { cont, cols, len }
+        let a = &cont.a;
+        let on_pattern = (0..6).all(|i| (0..6).all(|j| HCW_PATTERN.contains(&(i, j)) || a[(i, j)] == 0.0));
+        Self { cont, hcw: on_pattern.then(|| HCW_PATTERN.map(|(i, j)| a[(i, j)])) }
     }
 
     /// Ṗ of eq. 19a for B_ct = b.
     fn p_dot(&self, b: &Vector6<f64>, p: &Matrix6<f64>) -> Matrix6<f64> {
+        let Some([a03, a14, a25, a30, a34, a43, a52]) = self.hcw else {
+            return self.cont.p_dot_with(b, p);
+        };
         if !p.iter().all(|v| v.is_finite()) {
             return self.cont.p_dot_with(b, p);
         }
         let pb = p * b;
-        let col = |j: usize| &self.cols[j][..self.len[j]];
-        Matrix6::from_fn(|i, j| {
-            let mut pa = 0.0;
-            for &(k, a) in col(j) {
-                pa += p[(i, k)] * a;
+        let (q, r) = (&self.cont.q, self.cont.r);
+        // (P A)_ij = Σ_k P_ik A_kj over column j's nonzeros; (Aᵀ P)_ij = Σ_k A_ki P_kj over
+        // column i's.
+        let pa = |i: usize, j: usize| match j {
+            0 => 0.0 + p[(i, 3)] * a30,
+            1 => 0.0,
+            2 => 0.0 + p[(i, 5)] * a52,
+            3 => 0.0 + p[(i, 0)] * a03 + p[(i, 4)] * a43,
+            4 => 0.0 + p[(i, 1)] * a14 + p[(i, 3)] * a34,
+            _ => 0.0 + p[(i, 2)] * a25,
+        };
+        let ap = |i: usize, j: usize| match i {
+            0 => 0.0 + a30 * p[(3, j)],
+            1 => 0.0,
+            2 => 0.0 + a52 * p[(5, j)],
+            3 => 0.0 + a03 * p[(0, j)] + a43 * p[(4, j)],
+            4 => 0.0 + a14 * p[(1, j)] + a34 * p[(3, j)],
+            _ => 0.0 + a25 * p[(2, j)],
+        };
+        let mut out = Matrix6::zeros();
+        for j in 0..6 {
+            for i in 0..6 {
+                out[(i, j)] = -(pa(i, j) + ap(i, j) - pb[i] * pb[j] / r + q[(i, j)]);
             }
-            let mut ap = 0.0;
-            for &(k, a) in col(i) {
-                ap += a * p[(k, j)];
-            }
-            -(pa + ap - pb[i] * pb[j] / self.cont.r + self.cont.q[(i, j)])
-        })
+        }
+        out
     }
 }
 
