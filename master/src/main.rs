@@ -212,6 +212,24 @@ fn run(args: Args) -> Result<(), String> {
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
     let stop = sc.orbits * sc.chief_period();
     let io = |e: std::io::Error| format!("{}: {e}", out_dir.display());
+    // Written before the run too, so a run that fails still records what it was given.
+    let write_parameters = |plant: &std::collections::BTreeMap<String, Value>, wall: Option<f64>| {
+        let params = serde_json::json!({
+            "plant": plant,
+            "controller": sc.controller,
+            "deputy_offset": sc.deputy_offset,
+            "comm_step": h,
+            "stop_time": stop,
+            "run": args.run,
+            "seed": args.run.and(sc.dispersions.as_ref().map(|d| d.seed)),
+            "dispersed": dispersed,
+            "complete": wall.is_some(),
+            "wall_time": wall,
+        });
+        let text = serde_json::to_string_pretty(&params).map_err(|e| e.to_string())?;
+        std::fs::write(out_dir.join("parameters.json"), text).map_err(io)
+    };
+    write_parameters(&sc.plant, None)?;
 
     let mut csv = if args.no_trajectory {
         None
@@ -286,22 +304,7 @@ fn run(args: Args) -> Result<(), String> {
     println!("wall time       {wall:.3} s");
     let last = &r.last.hill;
     println!("final rho_H     [{:.3}, {:.3}, {:.3}] m", last[0], last[1], last[2]);
-    let params = serde_json::json!({
-        "plant": r.plant_parameters,
-        "controller": sc.controller,
-        "deputy_offset": sc.deputy_offset,
-        "comm_step": h,
-        "stop_time": r.stop,
-        "run": args.run,
-        "seed": args.run.and(sc.dispersions.as_ref().map(|d| d.seed)),
-        "dispersed": dispersed,
-        "wall_time": wall,
-    });
-    std::fs::write(
-        out_dir.join("parameters.json"),
-        serde_json::to_string_pretty(&params).map_err(|e| e.to_string())?,
-    )
-    .map_err(io)?;
+    write_parameters(&r.plant_parameters, Some(wall))?;
     if let Some(m) = &r.metrics {
         let json = serde_json::to_string_pretty(m).map_err(|e| e.to_string())?;
         std::fs::write(out_dir.join("metrics.json"), json).map_err(io)?;

@@ -133,5 +133,12 @@ fn a_refused_dispersed_value_fails_with_the_fmu_message() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
     assert!(err.contains("chief_e") && err.contains("not an ellipse"), "{err}");
+    // What the failed run was given is on record.
+    let p: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("parameters.json")).unwrap()).unwrap();
+    let e = p["dispersed"]["plant.chief_e"].as_f64().unwrap();
+    assert!((1.0..1.5).contains(&e) && p["plant"]["chief_e"].as_f64() == Some(e), "{p}");
+    assert_eq!(p["complete"].as_bool(), Some(false));
+    assert!(!dir.join("metrics.json").exists());
     let _ = std::fs::remove_dir_all(dir);
 }

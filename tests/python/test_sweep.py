@@ -187,6 +187,9 @@ def test_failed_runs_are_recorded(pkg, tmp_path):
         assert r["error"] and "chief_e" in r["error"], r["error"]
         assert r["seed"] is not None
         assert r["rms_position"] is None or math.isnan(r["rms_position"])
+        # The dispersed value that failed is on record, and it is the one the error names.
+        e = r["plant.chief_e"]
+        assert 1.0 <= e < 1.5 and repr(e)[:8] in r["error"], (e, r["error"])
     s = json.loads((out / "summary.json").read_text())
     assert s["failed"] == 3 and s["ok"] == 0 and len(s["failed_runs"]) == 3
     assert "chief_e" in (out / "summary.md").read_text()
