@@ -72,7 +72,8 @@ def main() -> None:
                         "--repeat", str(a.repeat)], cwd=ROOT, capture_output=True, text=True)
     if b.returncode != 0:
         sys.exit(b.stderr)
-    bench = [l for l in b.stdout.splitlines() if l.strip()]
+    # Without fmu_build's list of the FMUs it packaged.
+    bench = [l for l in b.stdout.splitlines() if l.strip() and not l.startswith("/")]
     steps = int(re.search(r"(\d+) steps", b.stdout).group(1))
     loop_s = float(re.search(r"closed loop through the FMUs \[s\]\s+([0-9.]+)", b.stdout).group(1))
     lines += ["## The closed loop against its arithmetic", "",
