@@ -8,7 +8,6 @@
 
 use lorentz_master::cosim::{self, Interface};
 use lorentz_master::scenario::Scenario;
-use std::path::Path;
 use std::time::Instant;
 
 fn main() {
@@ -20,15 +19,8 @@ fn main() {
             repeat = args.next().and_then(|n| n.parse().ok()).expect("--repeat N");
         }
     }
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("master/ is in the workspace");
-    let out = root.join("target").join("bench-fmus-fmi-versions");
-    let status = std::process::Command::new(env!("CARGO"))
-        .args(["run", "--release", "-q", "-p", "fmu_build", "--", "--out"])
-        .arg(&out)
-        .current_dir(root)
-        .status()
-        .expect("run fmu_build");
-    assert!(status.success(), "fmu_build failed");
+    let root = lorentz_master::checkout::root();
+    let out = lorentz_master::checkout::package_fmus(env!("CARGO"), "bench-fmus-fmi-versions").expect("FMUs");
     let sc =
         Scenario::load(&root.join("scenarios").join("paper2_sec42_hybrid4_elliptic.toml")).expect("scenario");
 

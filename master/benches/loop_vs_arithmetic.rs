@@ -19,7 +19,6 @@ use lorentz_formation::models::plant::PlantParams;
 use lorentz_formation::plant::PlantInputs;
 use lorentz_master::cosim::{self, Interface};
 use lorentz_master::scenario::Scenario;
-use std::path::Path;
 use std::time::Instant;
 
 type V3 = [f64; 3];
@@ -172,15 +171,8 @@ fn main() {
         }
     }
     lorentz_master::log_to_stderr();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("master/ is in the workspace");
-    let fmus = root.join("target").join("bench-fmus-loop");
-    let status = std::process::Command::new(env!("CARGO"))
-        .args(["run", "--release", "-q", "-p", "fmu_build", "--", "--out"])
-        .arg(&fmus)
-        .current_dir(root)
-        .status()
-        .expect("run fmu_build");
-    assert!(status.success(), "fmu_build failed");
+    let root = lorentz_master::checkout::root();
+    let fmus = lorentz_master::checkout::package_fmus(env!("CARGO"), "bench-fmus-loop").expect("FMUs");
     let scenario_path = root.join("scenarios").join("paper2_sec42_hybrid4_elliptic.toml");
     let sc = Scenario::load(&scenario_path).expect("scenario");
     let h = 0.1;

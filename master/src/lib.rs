@@ -2,6 +2,7 @@
 //! FMI 2.0 / 3.0 importers: scenarios as data, Monte Carlo dispersions, the co-simulation loop,
 //! online metrics, streamed output (CSV, CCSDS OEM) and plots. Not linked into the FMUs.
 
+pub mod checkout;
 pub mod cosim;
 pub mod dispersions;
 pub mod metrics;

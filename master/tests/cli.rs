@@ -6,25 +6,12 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("master/ is in the workspace")
-}
+use lorentz_master::checkout::{package_fmus, root};
 
 /// FMI 2.0 FMUs packaged once into a private folder.
 fn fmus() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let out = root().join("target").join("test-fmus-cli");
-        let ok = Command::new(env!("CARGO"))
-            .args(["run", "--release", "-q", "-p", "fmu_build", "--", "--out"])
-            .arg(&out)
-            .current_dir(root())
-            .status()
-            .expect("run fmu_build")
-            .success();
-        assert!(ok, "fmu_build failed");
-        out.join("fmi2")
-    })
+    DIR.get_or_init(|| package_fmus(env!("CARGO"), "test-fmus-cli").unwrap().join("fmi2"))
 }
 
 /// Runs the binary on `scenario` into a fresh folder `tag`; returns the folder and the output.

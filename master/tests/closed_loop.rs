@@ -9,10 +9,7 @@ use lorentz_master::scenario::{Scenario, Value};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-/// The workspace root.
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("master/ is in the workspace")
-}
+use lorentz_master::checkout::{package_fmus, root};
 
 /// A run with every row kept.
 struct Traced {
@@ -43,18 +40,7 @@ fn traced(interface: Interface, sc: &Scenario, dir: &Path, h: f64) -> Result<Tra
 /// it; the FMI 2.0 FMUs are in its `fmi2/`, the FMI 3.0 ones in its `fmi3/`.
 fn fmu_root() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let root = root();
-        let out = root.join("target").join("test-fmus-closed-loop");
-        let status = std::process::Command::new(env!("CARGO"))
-            .args(["run", "--release", "-q", "-p", "fmu_build", "--", "--out"])
-            .arg(&out)
-            .current_dir(root)
-            .status()
-            .expect("run fmu_build");
-        assert!(status.success(), "fmu_build failed");
-        out
-    })
+    DIR.get_or_init(|| package_fmus(env!("CARGO"), "test-fmus-closed-loop").unwrap())
 }
 
 /// The folder of the FMI `version` (2 or 3) FMUs.
