@@ -352,6 +352,42 @@ impl HybridLqr {
         let f = &self.forms;
         debug_assert!(f.q_ct == QuadForm::new(&w.q_ct) && f.q_ds == QuadForm::new(&w.q_ds));
         let q_m = charge(&e_plus);
+        // Eq. 18's densities. Without an impulse here e⁺ = e⁻ (ν = 0 adds exact zeros), so the
+        // post-impulse state cost is the pre-impulse one, and the impulse term is never booked
+        // (`HybridCost::close_point` takes it only at an impulse): both are skipped per point.
+        let state_minus = f.q_ct.eval(&e_minus);
+        let (state_plus, impulse_cost) = match impulse {
+            Some(_) => (f.q_ct.eval(&e_plus), f.q_ds.eval(&e_minus) + (dv.transpose() * w.r_ds * dv)[0]),
+            None => (state_minus, 0.0),
+        };
+        Command {
+            e_minus,
+            x: Vector6::zeros(),
+            rho_ref,
+            rho_dot_ref,
+            q_m,
+            dv,
+            state_cost: [state_minus, state_plus],
+            input_cost: w.r_ct * q_m * q_m,
+            impulse_cost,
+            terminal: f.s.eval(&e_minus),
+        }
+    }
+
+    /// [`ControlLaw::command`] with every term of eq. 18 evaluated at every point (the post-impulse
+    /// state cost and the impulse cost also without an impulse): the form the per-point skipping
+    /// of [`HybridLqr::command_with`] is checked against, bit for bit (tests below).
+    #[cfg(test)]
+    fn command_all_terms(&self, t: f64, m: &Measurement, impulse: Option<f64>) -> Command {
+        let (rho_ref, rho_dot_ref) = self.reference_state(t, &m.r_c, &m.v_c);
+        let e_minus = Self::error(m, &(rho_ref, rho_dot_ref));
+        let dv = impulse.map_or_else(Vector3::zeros, |t_k| self.impulse(t_k, &e_minus));
+        let mut e_plus = e_minus;
+        for k in 0..3 {
+            e_plus[3 + k] += dv[k];
+        }
+        let (w, f) = (&self.weights, &self.forms);
+        let q_m = self.charge(t, &e_plus);
         Command {
             e_minus,
             x: Vector6::zeros(),
@@ -481,6 +517,53 @@ mod tests {
                 worst = worst.max(err);
             }
             println!("i = {i}, window {j}: largest difference {worst:.3e} of the scale");
+        }
+    }
+
+    /// The command with the eq. 18 terms skipped where they are not booked gives the bits of the
+    /// form that evaluates them all ([`HybridLqr::command_all_terms`]) in every field the cost
+    /// and the outputs read: all of them at an impulse, all but the impulse cost (then 0)
+    /// without one, for errors over several decades, at times across the window and at every
+    /// impulse time, with the block-diagonal (diagonal path) and a full weight Q_ct.
+    #[test]
+    fn skipped_cost_terms_give_the_all_terms_bits() {
+        let bits = |c: &Command| {
+            let mut v: Vec<u64> = c
+                .e_minus
+                .iter()
+                .chain(&c.rho_ref)
+                .chain(&c.rho_dot_ref)
+                .chain(&c.dv)
+                .map(|x| x.to_bits())
+                .collect();
+            v.extend([c.q_m, c.state_cost[0], c.state_cost[1], c.input_cost, c.terminal].map(f64::to_bits));
+            v
+        };
+        let mut full = paper2(0.3, 0.0);
+        full.weights.q_ct[(0, 4)] = 3.0;
+        full.weights.q_ct[(4, 0)] = 3.0;
+        full.forms = CostForms::new(&full.weights);
+        for lqr in [paper2(0.3, 0.0), full] {
+            let (r, v) = lqr.nominal.state(0.0);
+            let mut times: Vec<f64> = (0..400).map(|k| lqr.start + k as f64 * 37.1).collect();
+            times.extend(&lqr.impulses);
+            for (k, &t) in times.iter().enumerate() {
+                let s = 10f64.powi(k as i32 % 7 - 3);
+                let m = Measurement {
+                    rho: Vector3::new(900.0, -1200.0, 400.0) * s,
+                    rho_dot: Vector3::new(0.4, -0.9, 1.1) * s,
+                    r_c: r * (1.0 + 1e-4 * (k as f64).sin()),
+                    v_c: v,
+                    r_d: Vector3::zeros(),
+                    v_d: Vector3::zeros(),
+                };
+                for impulse in [None, Some(t)] {
+                    let (a, b) = (lqr.command(t, &m, impulse), lqr.command_all_terms(t, &m, impulse));
+                    assert_eq!(bits(&a), bits(&b), "t = {t}, impulse {impulse:?}");
+                    let want = if impulse.is_some() { b.impulse_cost } else { 0.0 };
+                    assert_eq!(a.impulse_cost.to_bits(), want.to_bits());
+                }
+            }
         }
     }
 

@@ -53,7 +53,8 @@ pub struct Command {
     pub state_cost: [f64; 2],
     /// Input cost density R u².
     pub input_cost: f64,
-    /// Impulse cost eᵀQ_ds e + νᵀR_ds ν of an impulse here.
+    /// Impulse cost eᵀQ_ds e + νᵀR_ds ν of an impulse here (the Cartesian law leaves it 0 at a
+    /// point without one, where it is never booked).
     pub impulse_cost: f64,
     /// Terminal cost density eᵀ S e at this point.
     pub terminal: f64,
