@@ -303,9 +303,13 @@ impl PlantModel {
                 "q_m = {q} C/kg exceeds {WARN_Q_M} C/kg, far beyond the charging the model is meant for"
             ));
         }
-        let dv = self.u.dv_hill.norm();
+        // |Δv| only when the warning can still fire for a pending impulse (not every step).
+        if self.warned[1] {
+            return;
+        }
         let pending = self.plant.as_ref().is_some_and(|p| p.last_impulse_count != self.u.impulse_count);
-        if pending && dv > WARN_DV && !self.warned[1] {
+        let dv = if pending { self.u.dv_hill.norm() } else { 0.0 };
+        if pending && dv > WARN_DV {
             self.warned[1] = true;
             log.warning(&format!(
                 "an impulse of {dv} m/s exceeds {WARN_DV} m/s, far beyond formation-keeping thrust"

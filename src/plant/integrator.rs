@@ -110,18 +110,38 @@ fn field_key(field: &Field) -> [u64; 6] {
     [tag, a, b, m.x.to_bits(), m.y.to_bits(), m.z.to_bits()]
 }
 
+/// True when the two keys hold the same bits: one OR of XORs instead of a call to `memcmp`
+/// (what `==` on the arrays compiles to), which showed in the closed loop's profile.
+#[inline]
+fn same_key(a: &[u64; 6], b: &[u64; 6]) -> bool {
+    a.iter().zip(b).fold(0, |acc, (x, y)| acc | (x ^ y)) == 0
+}
+
 impl OrientationMemo {
     /// The orientation of `field` at t: the kept one when it was kept for these t and field.
     pub fn orientation(&self, field: &Field, t: f64) -> Orientation {
+        self.orientation_keyed(field, &field_key(field), t)
+    }
+
+    /// As [`OrientationMemo::orientation`], with `key` = `field_key(field)` computed by the
+    /// caller (once for all the substeps of a communication step).
+    #[inline]
+    fn orientation_keyed(&self, field: &Field, key: &[u64; 6], t: f64) -> Orientation {
         match &self.0 {
-            Some(e) if e.t == t.to_bits() && e.key == field_key(field) => e.orientation,
+            Some(e) if e.t == t.to_bits() && same_key(&e.key, key) => e.orientation,
             _ => field.orientation(t),
         }
     }
 
     /// Keeps `orientation` as the orientation of `field` at t.
     pub fn keep(&mut self, field: &Field, t: f64, orientation: Orientation) {
-        self.0 = Some(MemoEntry { t: t.to_bits(), key: field_key(field), orientation });
+        self.keep_keyed(field_key(field), t, orientation);
+    }
+
+    /// As [`OrientationMemo::keep`], with `key` = `field_key(field)` computed by the caller.
+    #[inline]
+    fn keep_keyed(&mut self, key: [u64; 6], t: f64, orientation: Orientation) {
+        self.0 = Some(MemoEntry { t: t.to_bits(), key, orientation });
     }
 }
 
@@ -186,11 +206,13 @@ pub fn advance_with(
             let n = rk4_substeps(big_h, step);
             let h = big_h / n as f64;
             let mut y = Parts::of(x);
+            // The field is the same over the whole step: its key once, not twice a substep.
+            let key = field_key(&forces.field);
             for k in 0..n {
                 let tk = t + k as f64 * h;
-                let start = memo.orientation(&forces.field, tk);
+                let start = memo.orientation_keyed(&forces.field, &key, tk);
                 let (next, end) = rk4_step_parts(forces, q_m, tk, &y, h, &start);
-                memo.keep(&forces.field, tk + h, end);
+                memo.keep_keyed(key, tk + h, end);
                 y = next;
             }
             Ok(y.state())
@@ -230,6 +252,21 @@ pub fn advance_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The key compare without `memcmp` agrees with `==` on the arrays (the old form).
+    #[test]
+    fn same_key_is_array_equality() {
+        let a = [1u64, 2, 3, 4, 5, u64::MAX];
+        assert!(same_key(&a, &a));
+        for i in 0..6 {
+            for bit in [0, 1, 31, 63] {
+                let mut b = a;
+                b[i] ^= 1 << bit;
+                assert_eq!(same_key(&a, &b), a == b);
+                assert!(!same_key(&a, &b));
+            }
+        }
+    }
     use crate::astro::epoch::StartEpoch;
     use crate::astro::igrf::Coefficients;
     use crate::astro::magnetic_field::DipoleParams;
