@@ -81,7 +81,6 @@ def loop_fmpy(plant, ctrl, io, n: int, h: float) -> float:
 def loop_ctypes(plant, ctrl, io, n: int, h: float) -> float:
     P, C = plant.fmu, ctrl.fmu
     pc, cc = P.component, C.component
-    VR = ctypes.c_uint * 18
     Re = ctypes.c_double * 18
     arr = lambda vrs: (ctypes.c_uint * len(vrs))(*vrs)  # noqa: E731
     p_out, c_in, c_out = arr(io["plant_out"]), arr(io["ctrl_in"]), arr(io["ctrl_out"])
@@ -89,7 +88,6 @@ def loop_ctypes(plant, ctrl, io, n: int, h: float) -> float:
     m, out, cnt = Re(), (ctypes.c_double * 12)(), (ctypes.c_int * 1)()
     q = (ctypes.c_double * 1)()
     dv = (ctypes.c_double * 3)()
-    assert VR  # the fixed 18-element type documents the exchange's width
     pg, cs, cg, ci = P.dll.fmi2GetReal, C.dll.fmi2SetReal, C.dll.fmi2GetReal, C.dll.fmi2GetInteger
     ps, pi, pstep, cstep = P.dll.fmi2SetReal, P.dll.fmi2SetInteger, P.dll.fmi2DoStep, C.dll.fmi2DoStep
     for f in (pstep, cstep):

@@ -50,8 +50,7 @@ def job(out: Path, *extra: str) -> tuple[float, float]:
     _, status, usage = os.wait4(p.pid, 0)
     wall = time.perf_counter() - start
     err = p.stderr.read().decode() if p.stderr else ""
-    p.returncode = os.waitstatus_to_exitcode(status)
-    if p.returncode != 0:
+    if os.waitstatus_to_exitcode(status) != 0:
         sys.exit(f"{' '.join(cmd)}: {err}")
     return wall, usage.ru_maxrss / 1024.0
 
@@ -110,7 +109,7 @@ def main() -> None:
         lines.append("")
 
         print("runs per minute ...", file=sys.stderr)
-        per = 2 * a.repeat // 2 or 2
+        per = max(a.repeat, 2)
 
         def batch(width: int) -> float:
             start = time.perf_counter()

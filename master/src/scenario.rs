@@ -122,15 +122,12 @@ impl Scenario {
                     v
                 }
                 Target::Controller(n) => {
-                    let nominal = self
+                    let c = self
                         .controller
-                        .as_ref()
-                        .ok_or_else(|| format!("dispersion {}: the scenario has no controller", d.key))?
-                        .get(n)
-                        .cloned()
-                        .or_else(|| start(&d.target));
-                    let v = d.apply(nominal.as_ref())?;
-                    self.controller.as_mut().map(|c| c.insert(n.clone(), v.clone()));
+                        .as_mut()
+                        .ok_or_else(|| format!("dispersion {}: the scenario has no controller", d.key))?;
+                    let v = d.apply(c.get(n).cloned().or_else(|| start(&d.target)).as_ref())?;
+                    c.insert(n.clone(), v.clone());
                     v
                 }
                 Target::Shared(n) => {

@@ -84,7 +84,10 @@ fn mc_scenario(tag: &str, extra: &str) -> PathBuf {
 
 #[test]
 fn a_run_is_a_function_of_seed_and_index() {
-    let sc = mc_scenario("mc", "");
+    let sc = mc_scenario(
+        "mc",
+        "\"controller.R_ct\" = { dist = \"uniform\", low = -0.1, high = 0.1, mode = \"scale\" }\n",
+    );
     let run = |k: &str, tag: &str| master(&sc, tag, &["--orbits", "0.2", "--run", k, "--no-trajectory"]);
     let ((d1, a), (d2, b), (d3, c)) = (run("5", "r5a"), run("5", "r5b"), run("6", "r6"));
     for o in [&a, &b, &c] {
@@ -95,7 +98,9 @@ fn a_run_is_a_function_of_seed_and_index() {
     assert_ne!(read(&d1, "metrics.json"), read(&d3, "metrics.json"));
     let p: serde_json::Value = serde_json::from_str(&read(&d1, "parameters.json")).unwrap();
     let dispersed = p["dispersed"].as_object().unwrap();
-    assert_eq!(dispersed.len(), 9, "{dispersed:?}");
+    assert_eq!(dispersed.len(), 10, "{dispersed:?}");
+    let r_ct = dispersed["controller.R_ct"].as_f64().unwrap();
+    assert!((r_ct / 1e10 - 1.0).abs() <= 0.1 && p["controller"]["R_ct"].as_f64() == Some(r_ct), "{p}");
     // The values dispersed are the ones the FMUs got.
     let g = dispersed["shared.greenwich_angle0"].as_f64().unwrap();
     assert_eq!(p["plant"]["greenwich_angle0"].as_f64(), Some(g));

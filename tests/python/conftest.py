@@ -42,6 +42,19 @@ def core_exe(plant_fmu) -> Path:
 
 
 @pytest.fixture(scope="session")
+def formation_exe(fmu_dir, tmp_path_factory) -> Path:
+    """The Rust master `lorentz-formation`, built once (after the FMUs, from the same sources) and
+    copied to a private directory, so that concurrent builds cannot replace it between the runs."""
+    cargo = shutil.which("cargo") or "cargo"
+    helpers.run([cargo, "build", "--release", "-p", "lorentz_master", "--bin", "lorentz-formation"])
+    built = helpers.TARGET_DIR / "release" / "lorentz-formation"
+    assert built.is_file()
+    exe = tmp_path_factory.mktemp("formation") / built.name
+    shutil.copy2(built, exe)
+    return exe
+
+
+@pytest.fixture(scope="session")
 def core(core_exe):
     """`helpers.core_propagate` once the example is built."""
     return helpers.core_propagate

@@ -17,7 +17,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -37,7 +36,6 @@ import fmpy_master  # noqa: E402
 import make_ssp  # noqa: E402
 
 SCENARIO = helpers.ROOT / "scenarios" / "paper2_sec42_hybrid4_elliptic.toml"
-FORMATION_EXE = helpers.TARGET_DIR / "release" / "lorentz-formation"
 MU = 3.986e14
 
 # (a) same grid, both masters: 0.6 orbit holds the impulses at 0, T/4 and T/2.
@@ -80,18 +78,6 @@ def rms_position(t, e) -> float:
     t, e = np.asarray(t, dtype=float), np.asarray(e, dtype=float)
     p = np.sum(e[:, :3] ** 2, axis=1)
     return math.sqrt(float(np.sum(0.5 * np.diff(t) * (p[:-1] + p[1:]))) / (t[-1] - t[0]))
-
-
-@pytest.fixture(scope="session")
-def formation_exe(fmu_dir, tmp_path_factory) -> Path:
-    """The Rust master, built once (after the FMUs, from the same sources) and copied to a
-    private directory, so that concurrent builds cannot replace it between the runs."""
-    cargo = shutil.which("cargo") or "cargo"
-    helpers.run([cargo, "build", "--release", "-p", "lorentz_master", "--bin", "lorentz-formation"])
-    assert FORMATION_EXE.is_file()
-    exe = tmp_path_factory.mktemp("formation") / FORMATION_EXE.name
-    shutil.copy2(FORMATION_EXE, exe)
-    return exe
 
 
 @pytest.fixture(scope="session")

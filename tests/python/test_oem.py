@@ -12,7 +12,6 @@ Scenario: paper2_sec42_hybrid4_elliptic with orbits = 0.2 (a temporary copy).
 from __future__ import annotations
 
 import re
-import shutil
 import subprocess
 import tomllib
 import zipfile
@@ -26,7 +25,6 @@ from oem import OrbitEphemerisMessage
 import helpers
 
 SCENARIO = helpers.ROOT / "scenarios" / "paper2_sec42_hybrid4_elliptic.toml"
-FORMATION_EXE = helpers.TARGET_DIR / "release" / "lorentz-formation"
 ORBITS = 0.2
 EPOCH = "2026-01-01T00:00:00"
 #: 2026-01-01T00:00:00 UTC as a Julian date.
@@ -38,17 +36,6 @@ ECI = {
     "chief": [f"{b}_{a}" for b in ("r_c", "v_c") for a in "xyz"],
     "deputy": [f"{b}_{a}" for b in ("r_d", "v_d") for a in "xyz"],
 }
-
-
-@pytest.fixture(scope="module")
-def formation_exe(fmu_dir, tmp_path_factory) -> Path:
-    """The Rust master, built once (after the FMUs) and copied to a private directory."""
-    cargo = shutil.which("cargo") or "cargo"
-    helpers.run([cargo, "build", "--release", "-p", "lorentz_master", "--bin", "lorentz-formation"])
-    assert FORMATION_EXE.is_file()
-    exe = tmp_path_factory.mktemp("formation_oem") / FORMATION_EXE.name
-    shutil.copy2(FORMATION_EXE, exe)
-    return exe
 
 
 def scenario_copy(dir_: Path, plant_extra: str = "") -> Path:
