@@ -4,12 +4,14 @@ use super::constants::GravityParams;
 use nalgebra::Vector3;
 
 /// Point-mass acceleration −μ r / |r|³ (paper 2, eq. 6).
+#[inline(always)]
 pub fn two_body(mu: f64, r: &Vector3<f64>) -> Vector3<f64> {
     let rn2 = r.norm_squared();
     -mu / (rn2 * rn2.sqrt()) * r
 }
 
 /// J2 perturbing acceleration f_p (paper 2, eq. 8), ECI components, ĝ3 the ECI 3-axis.
+#[inline(always)]
 pub fn j2_perturbation(g: &GravityParams, r: &Vector3<f64>) -> Vector3<f64> {
     let rn2 = r.norm_squared();
     let rn = rn2.sqrt();
@@ -21,6 +23,7 @@ pub fn j2_perturbation(g: &GravityParams, r: &Vector3<f64>) -> Vector3<f64> {
 
 /// Total gravitational acceleration, two-body plus J2 (eq. 6 with eq. 8), sharing |r| between
 /// the two terms: −μ r/r³ + (3μJ2R²/2r⁵)[(5z²/r² − 1) r − 2z ĝ3].
+#[inline(always)]
 pub fn acceleration(g: &GravityParams, r: &Vector3<f64>) -> Vector3<f64> {
     let rn2 = r.norm_squared();
     let inv_r3 = 1.0 / (rn2 * rn2.sqrt());

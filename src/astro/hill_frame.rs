@@ -12,6 +12,7 @@ pub struct HillFrame {
 }
 
 /// d/dt (x/|x|) = ẋ/|x| − (xᵀẋ) x/|x|³ (paper 2, eq. 3); returns (x̂, d x̂/dt).
+#[inline(always)]
 fn unit_and_rate(x: &Vector3<f64>, x_dot: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let n = x.norm();
     let u = x / n;
@@ -21,6 +22,7 @@ fn unit_and_rate(x: &Vector3<f64>, x_dot: &Vector3<f64>) -> (Vector3<f64>, Vecto
 impl HillFrame {
     /// Frame of a chief at ECI state (r_c, v_c) feeling the perturbing acceleration f_p
     /// (everything but the central term; it enters ḣ_c = r_c × f_p, eq. 4b).
+    #[inline(always)]
     pub fn new(r_c: &Vector3<f64>, v_c: &Vector3<f64>, f_p: &Vector3<f64>) -> Self {
         let h = r_c.cross(v_c);
         let h_dot = r_c.cross(f_p);
@@ -43,6 +45,7 @@ impl HillFrame {
     }
 
     /// Hill-frame relative state from the ECI one: ρ_H = C_HG ρ_G, ρ̇_H = Ċ_HG ρ_G + C_HG ρ̇_G (eq. 5).
+    #[inline(always)]
     pub fn to_hill(&self, rho_g: &Vector3<f64>, rho_dot_g: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
         (self.c_hg * rho_g, self.c_hg_dot * rho_g + self.c_hg * rho_dot_g)
     }

@@ -87,6 +87,7 @@ impl DipoleParams {
     }
 
     /// Field for a known ECI axis m̂ (lets a caller reuse m̂ for several positions at one time).
+    #[inline(always)]
     pub fn field_with_axis(&self, m_hat: &Vector3<f64>, r: &Vector3<f64>) -> Vector3<f64> {
         let rn2 = r.norm_squared();
         let rn = rn2.sqrt();

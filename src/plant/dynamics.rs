@@ -99,6 +99,7 @@ impl Field {
 
     /// Field b_G [T] at ECI position r for a known orientation. IGRF at r = 0 (no field there) is
     /// NaN, as the dipole's is, so the state goes non-finite and the step is refused.
+    #[inline(always)]
     pub fn field_at(&self, o: &Orientation, r: &Vector3<f64>) -> Vector3<f64> {
         match &self.model {
             FieldModel::Dipole => self.dipole.params.field_with_axis(&o.axis, r),
@@ -172,11 +173,13 @@ pub fn join(r_c: &Vector3<f64>, v_c: &Vector3<f64>, rho: &Vector3<f64>, rho_dot:
 
 impl Forces {
     /// Perturbing acceleration f_p (J2, eq. 8) at r, zero when J2 is off.
+    #[inline(always)]
     pub fn perturbation(&self, r: &Vector3<f64>) -> Vector3<f64> {
         if self.j2 { gravity::j2_perturbation(&self.gravity, r) } else { Vector3::zeros() }
     }
 
     /// Gravitational acceleration (eq. 6): two-body plus J2 when enabled.
+    #[inline(always)]
     pub fn gravity(&self, r: &Vector3<f64>) -> Vector3<f64> {
         if self.j2 { gravity::acceleration(&self.gravity, r) } else { gravity::two_body(self.gravity.mu, r) }
     }
@@ -187,6 +190,7 @@ impl Forces {
     }
 
     /// As [`Forces::lorentz`], for the field orientation at t already computed.
+    #[inline(always)]
     fn lorentz_at(&self, o: &Orientation, q_m: f64, r_d: &Vector3<f64>, v_d: &Vector3<f64>) -> Vector3<f64> {
         if !self.lorentz || q_m == 0.0 {
             return Vector3::zeros();
@@ -195,6 +199,7 @@ impl Forces {
     }
 
     /// Eq. 9a in the field b at the deputy.
+    #[inline(always)]
     fn lorentz_in(&self, q_m: f64, b: &Vector3<f64>, r_d: &Vector3<f64>, v_d: &Vector3<f64>) -> Vector3<f64> {
         let v_rel = lorentz::relative_velocity(&self.field.omega_vec(), r_d, v_d);
         lorentz::acceleration(q_m, &v_rel, b)
@@ -244,6 +249,7 @@ impl Forces {
 
     /// [`Forces::derivative_at`] over the state's parts (eq. 6a, 7, 9a): the same operations on
     /// the same values, so the same bits, without a 12-vector built and taken apart per stage.
+    #[inline(always)]
     pub fn parts_derivative_at(&self, o: &Orientation, q_m: f64, x: &Parts) -> Parts {
         let r_d = x.r_c + x.rho;
         let v_d = x.v_c + x.rho_dot;
@@ -281,6 +287,7 @@ impl Parts {
     }
 
     /// self + k s, element by element (the same operations as on the 12-vectors).
+    #[inline(always)]
     pub fn plus_scaled(&self, k: &Parts, s: f64) -> Self {
         Self {
             r_c: self.r_c + k.r_c * s,
