@@ -1,6 +1,8 @@
-//! The tabulated charge law (B_ct from the design window's `InputTable`, only the rows of P that
-//! B_ct selects interpolated) against eq. 20a evaluated as written (`HybridLqr::command_direct`:
-//! B_ct(t) from Kepler's equation, the field and the Hill rotation at every point, the whole P):
+//! The tabulated law (B_ct from the design window's `InputTable` in the Riccati pass of eq. 19a
+//! and in eq. 20a, only the rows of P that B_ct selects interpolated) against the design and
+//! eq. 20a evaluated as written (`HybridLqr::design_as_written`, `HybridLqr::command_direct`:
+//! B_ct(t) from Kepler's equation, the field and the Hill rotation at every stage and point, the
+//! whole P):
 //! the closed loops of every paper 2 scenario agree within 1e-9 relative in their metrics, and the
 //! loop driven here with the tabulated law is the controller FMU model's own (through `ModelSlave`,
 //! without the C ABI), so the comparison is about the shipped path.
@@ -57,11 +59,21 @@ fn config(params: &BTreeMap<String, Value>) -> ControllerConfig {
     m.p.config().expect("valid scenario")
 }
 
-/// The single fixed-horizon design of the scenario (all paper 2 scenarios run one horizon).
-fn design(config: &ControllerConfig) -> HybridLqr {
+/// The single fixed-horizon design of the scenario (all paper 2 scenarios run one horizon), and
+/// the same design with eq. 19a's B_ct evaluated at every stage instead of read from the table.
+fn design(config: &ControllerConfig) -> (HybridLqr, HybridLqr) {
     let Formulation::Cartesian(c) = config.formulation else { panic!("a paper 2 scenario") };
     let window = config.window(0, &config.schedule(HorizonMode::Fixed));
-    c.design(config.nominal_orbit(), &config.gravity, config.field, window, config.grid)
+    let law = c.design(config.nominal_orbit(), &config.gravity, config.field, window.clone(), config.grid);
+    let written = HybridLqr::design_as_written(
+        law.model.clone(),
+        law.nominal,
+        law.reference,
+        law.weights,
+        window,
+        config.grid,
+    );
+    (law, written)
 }
 
 /// What the controller gives the master at one point.
@@ -274,10 +286,10 @@ fn paper2_scenarios_keep_their_metrics() {
                             let sc = Scenario::load(path).unwrap();
                             let params = sc.controller.clone().expect("closed loop");
                             let config = config(&params);
-                            let law = design(&config);
+                            let (law, written) = design(&config);
                             assert!(law.input_table.is_some(), "{}: no input table", sc.name);
-                            let direct = |as_written| Direct {
-                                law: &law,
+                            let direct = |law, as_written| Direct {
+                                law,
                                 as_written,
                                 schedule: config.schedule(HorizonMode::Fixed),
                                 window_end: config.horizon(),
@@ -285,8 +297,8 @@ fn paper2_scenarios_keep_their_metrics() {
                                 cost: HybridCost::default(),
                                 last: None,
                             };
-                            let before = closed_loop(&sc, &law, &mut direct(true));
-                            let after = closed_loop(&sc, &law, &mut direct(false));
+                            let before = closed_loop(&sc, &written, &mut direct(&written, true));
+                            let after = closed_loop(&sc, &law, &mut direct(&law, false));
                             let mut fmu = ModelSlave::<ControllerModel>::new(guid::<ControllerModel>().into());
                             set_params(&mut fmu, &params);
                             let stop = sc.orbits * sc.chief_period();

@@ -210,7 +210,10 @@ impl CostForms {
 }
 
 impl HybridLqr {
-    /// Designs the controller: solves the hybrid Riccati equation (eq. 19) over `window` on `grid`.
+    /// Designs the controller: tabulates B_ct over `window` ([`InputTable`]) and solves the hybrid
+    /// Riccati equation (eq. 19) there on `grid`, eq. 19a taking B_ct from the same table as
+    /// eq. 20a (two evaluations of Kepler's equation, the field and the Hill rotation per RK4 step
+    /// saved; the table's error, below 5e-13 of |B_ct|, is far below the pass's own).
     pub fn design(
         model: CartesianModel,
         nominal: KeplerOrbit,
@@ -219,8 +222,39 @@ impl HybridLqr {
         window: Window,
         grid: RiccatiGrid,
     ) -> HybridLqr {
+        Self::design_with(model, nominal, reference, weights, window, grid, true)
+    }
+
+    /// [`HybridLqr::design`] with eq. 19a's B_ct(t) evaluated from the model at every RK4 stage
+    /// instead of read from the table: the reference the tabulated pass is checked against
+    /// (tests/controller_speed_equivalence.rs).
+    pub fn design_as_written(
+        model: CartesianModel,
+        nominal: KeplerOrbit,
+        reference: Reference,
+        weights: Weights,
+        window: Window,
+        grid: RiccatiGrid,
+    ) -> HybridLqr {
+        Self::design_with(model, nominal, reference, weights, window, grid, false)
+    }
+
+    fn design_with(
+        model: CartesianModel,
+        nominal: KeplerOrbit,
+        reference: Reference,
+        weights: Weights,
+        window: Window,
+        grid: RiccatiGrid,
+        tabulated: bool,
+    ) -> HybridLqr {
         let start = window.start;
-        let b = |tau: f64| model.b_ct(start + tau);
+        let input_table = InputTable::new(&model, start, window.end);
+        let table = input_table.as_ref().filter(|_| tabulated);
+        let b = |tau: f64| {
+            let [x, y, z] = input_f(&model, table, start + tau);
+            Vector6::new(0.0, 0.0, 0.0, x, y, z)
+        };
         let cont = ContinuousProblem { a: model.a_ct(), b: &b, q: weights.q_ct, r: weights.r_ct };
         let riccati = HybridRiccati::solve(
             grid.method,
@@ -232,7 +266,6 @@ impl HybridLqr {
             grid.step,
             grid.store_every,
         );
-        let input_table = InputTable::new(&model, start, window.end);
         HybridLqr {
             model,
             nominal,
@@ -302,10 +335,7 @@ impl HybridLqr {
     /// only the rows 3–5 of P that it selects are interpolated; this equals
     /// [`HybridLqr::charge_direct`] to the table's interpolation error (about 1e-13 relative).
     pub fn charge_on(&self, t: f64, e: &Vector6<f64>, side: Side) -> f64 {
-        let f = self.input_table.as_ref().and_then(|b| b.get(t)).unwrap_or_else(|| {
-            let b = self.model.b_ct(t);
-            [b[3], b[4], b[5]]
-        });
+        let f = input_f(&self.model, self.input_table.as_ref(), t);
         let g = self.riccati.lower_rows_times(t - self.start, side, &f);
         -(g[0] * e[0] + g[1] * e[1] + g[2] * e[2] + g[3] * e[3] + g[4] * e[4] + g[5] * e[5])
             / self.weights.r_ct
@@ -420,11 +450,22 @@ impl ControlLaw for HybridLqr {
     }
 }
 
+/// The lower half f(t) of B_ct(t) = [0; f(t)] (eq. 10a): from the window's table, or from the
+/// model where there is none or t is outside it.
+fn input_f(model: &CartesianModel, table: Option<&InputTable>, t: f64) -> [f64; 3] {
+    table.and_then(|b| b.get(t)).unwrap_or_else(|| {
+        let b = model.b_ct(t);
+        [b[3], b[4], b[5]]
+    })
+}
+
 /// (c, s) / √(c² + s²): the re-normalization of eq. 16a–b so that cos²θ + sin²θ = 1, equal to
 /// (cos θ, sin θ) of θ = atan2(s, c) but for rounding, without the three transcendental calls.
 /// Where the norm is 0 or not finite the angle route is kept (atan2 of zeros or infinities).
 fn unit(c: f64, s: f64) -> (f64, f64) {
-    let n = c.hypot(s);
+    // √(c² + s²) rather than hypot (a libm call several times slower): c and s are of order 1
+    // here, and a square that overflows or underflows gives ∞ or 0 and the angle route.
+    let n = (c * c + s * s).sqrt();
     if n > 0.0 && n.is_finite() {
         (c / n, s / n)
     } else {

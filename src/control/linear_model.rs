@@ -211,7 +211,8 @@ impl InputTable {
             return None;
         }
         // Nodes k−1..k+2 around the interval [k, k+1] that holds x, moved inward at the ends.
-        let k = (x.floor() as usize).clamp(1, last - 2);
+        // x ≥ 0: truncation is floor, without the libm call floor is on baseline x86-64.
+        let k = (x as usize).clamp(1, last - 2);
         let u = x - k as f64;
         let (um, u1, u2) = (u + 1.0, u - 1.0, u - 2.0);
         let w = [-u * u1 * u2 / 6.0, um * u1 * u2 / 2.0, -um * u * u2 / 2.0, um * u * u1 / 6.0];

@@ -671,7 +671,8 @@ impl HybridRiccati {
         }
         let s = &self.segments[i];
         let x = ((t - s.t0) / s.h).clamp(0.0, (s.p.len() - 1) as f64);
-        let k = (x.floor() as usize).min(s.p.len() - 2);
+        // x ≥ 0: truncation is floor, without the libm call floor is on baseline x86-64.
+        let k = (x as usize).min(s.p.len() - 2);
         let u = x - k as f64;
         let w = [
             (1.0 + 2.0 * u) * (1.0 - u) * (1.0 - u),
