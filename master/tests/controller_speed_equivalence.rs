@@ -65,14 +65,8 @@ fn design(config: &ControllerConfig) -> (HybridLqr, HybridLqr) {
     let Formulation::Cartesian(c) = config.formulation else { panic!("a paper 2 scenario") };
     let window = config.window(0, &config.schedule(HorizonMode::Fixed));
     let law = c.design(config.nominal_orbit(), &config.gravity, config.field, window.clone(), config.grid);
-    let written = HybridLqr::design_as_written(
-        law.model.clone(),
-        law.nominal,
-        law.reference,
-        law.weights,
-        window,
-        config.grid,
-    );
+    let written =
+        HybridLqr::design_as_written(law.model, law.nominal, law.reference, law.weights, window, config.grid);
     (law, written)
 }
 
