@@ -270,6 +270,15 @@ struct Master<'a, I: Instance> {
     last_applied: i64,
     cost: f64,
     next_event: f64,
+    /// From when the controller's impulse_count may change: its next_impulse_time at the last
+    /// exchange (−∞ before the first), less half a communication step (any rounding of the
+    /// impulse time, on either side, is far smaller). The counter changes only when an impulse
+    /// fires, at that time, so between two impulses it is not read at every point.
+    count_from: f64,
+    half_step: f64,
+    /// The impulse_count last set on the plant (None before the first exchange): an input keeps
+    /// its value, so it is set again only when it changes.
+    plant_count_set: Option<i64>,
 }
 
 impl<I: Instance> Master<'_, I> {
@@ -282,15 +291,19 @@ impl<I: Instance> Master<'_, I> {
         if let Some(c) = &mut self.ctrl {
             c.put(&self.ctrl_in_vr, &self.meas)?;
             c.get(&self.ctrl_out_vr, &mut self.out)?;
-            let count = c.get_int(self.ctrl_count)?;
+            let count = if t >= self.count_from { c.get_int(self.ctrl_count)? } else { self.last_count };
             let out = &self.out;
             sample.q_m = out[0];
             self.next_event = out[1];
+            self.count_from = out[1] - self.half_step;
             self.cost = out[2];
             let dv = Vector3::new(out[3], out[4], out[5]);
             sample.e = Vector6::from_column_slice(&out[6..12]);
             self.plant.put(&self.plant_q_dv, &[out[0], out[3], out[4], out[5]])?;
-            self.plant.put_int(self.plant_count, count)?;
+            if self.plant_count_set != Some(count) {
+                self.plant.put_int(self.plant_count, count)?;
+                self.plant_count_set = Some(count);
+            }
             // An impulse commanded at the last point (the horizon) is never applied.
             if count != self.last_count && t < self.stop - self.eps {
                 self.impulses.push(dv);
@@ -467,6 +480,9 @@ fn run_generic<I: Instance>(
         last_applied: 0,
         cost: 0.0,
         next_event: f64::INFINITY,
+        count_from: f64::NEG_INFINITY,
+        half_step: 0.5 * h,
+        plant_count_set: None,
     };
     let eps = m.eps;
     let mut t = 0.0;
