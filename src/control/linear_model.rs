@@ -218,7 +218,9 @@ impl InputTable {
         let w = [-u * u1 * u2 / 6.0, um * u1 * u2 / 2.0, -um * u * u2 / 2.0, um * u * u1 / 6.0];
         let (j, o) = ((k - 1) / TABLE_BLOCK, (k - 1) % TABLE_BLOCK);
         let f = &self.blocks[j][o..o + 4];
-        Some(std::array::from_fn(|i| w[0] * f[0][i] + w[1] * f[1][i] + w[2] * f[2][i] + w[3] * f[3][i]))
+        // Written out: `std::array::from_fn` stayed a call per element in the closed loop's profile.
+        let at = |i: usize| w[0] * f[0][i] + w[1] * f[1][i] + w[2] * f[2][i] + w[3] * f[3][i];
+        Some([at(0), at(1), at(2)])
     }
 
     /// Bytes held.

@@ -78,7 +78,7 @@ impl ControllerModel {
         if self.point_committed {
             return;
         }
-        let o = self.out;
+        let o = &self.out;
         if o.valid {
             self.cost.close_point(&o.cmd, o.pending);
             self.fired += o.pending as usize;
@@ -260,9 +260,9 @@ impl Model for ControllerModel {
     fn do_step(&mut self, t: f64, h: f64, log: &dyn Logger) -> Result<(), ModelError> {
         // The outputs of this point are current (the FMI layer refreshes them before a step).
         self.plan()?;
-        let o = self.out;
-        let c = o.cmd;
-        if o.valid && !(c.q_m.is_finite() && c.dv.iter().all(|v| v.is_finite())) {
+        // By reference: the outputs (a whole Command) are some 300 bytes.
+        let (valid, c) = (self.out.valid, &self.out.cmd);
+        if valid && !(c.q_m.is_finite() && c.dv.iter().all(|v| v.is_finite())) {
             return Err(format!(
                 "the command at t = {t} s is not finite (q_m = {}, dv = {:?}): the measured states give no usable error (for formulation 1: no bound chief or deputy orbit for the mean elements)",
                 c.q_m,
@@ -271,8 +271,8 @@ impl Model for ControllerModel {
             .into());
         }
         self.commit_point();
-        if o.valid {
-            self.cost.book_step(&c, h);
+        if valid {
+            self.cost.book_step(&self.out.cmd, h);
         } else if !self.warned[0] {
             self.warned[0] = true;
             log.warning(&format!(
