@@ -240,36 +240,40 @@ pub struct Plan {
     schedule: ImpulseSchedule,
     window: u64,
     law: Box<dyn ControlLaw>,
+    /// The window length t_f of `config` (computed once: the closed loop asks for the window's
+    /// end at every point).
+    horizon: f64,
 }
 
 impl Plan {
     /// Designs the window that holds `t`.
     pub fn new(config: ControllerConfig, mode: HorizonMode, t: f64) -> Result<Self, DesignError> {
         let schedule = config.schedule(mode);
-        let window = Self::index(&config, mode, t)?;
+        let horizon = config.horizon();
+        let window = Self::index(&config, horizon, mode, t)?;
         let law = config.design(Some(config.window(window, &schedule)))?;
-        Ok(Self { config, mode, schedule, window, law })
+        Ok(Self { config, mode, schedule, window, law, horizon })
     }
 
     /// The window holding t (a point within [`SAME_TIME`] of a window start belongs to it).
-    fn index(config: &ControllerConfig, mode: HorizonMode, t: f64) -> Result<u64, DesignError> {
+    fn index(config: &ControllerConfig, horizon: f64, mode: HorizonMode, t: f64) -> Result<u64, DesignError> {
         if mode == HorizonMode::Fixed || !config.has_horizon() {
             return Ok(0);
         }
         if t.is_nan() || t > MAX_PLAN_TIME {
             return Err(DesignError::PastPlanTime(t));
         }
-        Ok(((t + super::schedule::SAME_TIME) / config.horizon()).floor().max(0.0) as u64)
+        Ok(((t + super::schedule::SAME_TIME) / horizon).floor().max(0.0) as u64)
     }
 
     /// The current window holds t.
     pub fn covers(&self, t: f64) -> bool {
-        Self::index(&self.config, self.mode, t).is_ok_and(|j| j == self.window)
+        Self::index(&self.config, self.horizon, self.mode, t).is_ok_and(|j| j == self.window)
     }
 
     /// Makes the law current for time t: true when a new window was designed.
     pub fn advance(&mut self, t: f64) -> Result<bool, DesignError> {
-        let j = Self::index(&self.config, self.mode, t)?;
+        let j = Self::index(&self.config, self.horizon, self.mode, t)?;
         if j == self.window {
             return Ok(false);
         }
@@ -301,6 +305,6 @@ impl Plan {
 
     /// End of the current window [s]; the largest double for a law without a horizon.
     pub fn window_end(&self) -> f64 {
-        if self.config.has_horizon() { (self.window + 1) as f64 * self.config.horizon() } else { f64::MAX }
+        if self.config.has_horizon() { (self.window + 1) as f64 * self.horizon } else { f64::MAX }
     }
 }

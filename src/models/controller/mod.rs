@@ -242,7 +242,8 @@ impl Model for ControllerModel {
         let Some(plan) = &self.plan else { return };
         let schedule = plan.schedule();
         let due = schedule.due(self.fired, self.t);
-        let next = |pending: bool| schedule.time(self.fired + pending as usize).unwrap_or(plan.window_end());
+        let next =
+            |pending: bool| schedule.time(self.fired + pending as usize).unwrap_or_else(|| plan.window_end());
         let m = self.measurement();
         self.out = if m.usable(self.needs_deputy) {
             let cmd = plan.law().command(self.t, &m, due);
