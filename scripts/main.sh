@@ -5,4 +5,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 cargo run --release -q -p fmu_build
-cargo run --release -q -p lorentz_master --bin lorentz-formation -- "$@"
+cargo run --profile dist -q -p lorentz_master --bin lorentz-formation -- "$@"

@@ -32,7 +32,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-EXE = ROOT / "target" / "release" / "lorentz-formation"
+EXE = ROOT / "target" / "dist" / "lorentz-formation"
 FMUS = ROOT / "target" / "fmu" / "fmi2"
 SCENARIO = ROOT / "scenarios" / "paper2_sec42_hybrid4_elliptic.toml"
 OUT = ROOT / "docs" / "PERFORMANCE.md"

@@ -4,5 +4,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 cargo run --release -q -p fmu_build
-cargo build --release -q -p lorentz_master --bin lorentz-formation
+cargo build --profile dist -q -p lorentz_master --bin lorentz-formation
 .venv/bin/python scripts/performance.py "$@"

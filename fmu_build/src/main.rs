@@ -10,7 +10,7 @@
 //! load on Debian 11, Ubuntu 20.04, RHEL 8/9 and older) with `cargo zigbuild --target
 //! <arch>-unknown-linux-gnu.<baseline>`, when `cargo-zigbuild` and zig are installed
 //! (`pip install cargo-zigbuild ziglang`; `scripts/setup.sh` puts both in `.venv`). Without
-//! them it falls back to the plain `cargo build --release --lib` and says so: the FMUs then need
+//! them it falls back to the plain `cargo build --profile dist --lib` and says so: the FMUs then need
 //! the build machine's glibc. Either way it prints the highest `GLIBC_x.y` the packed library
 //! requires, read from the library's version-needs section.
 //!
@@ -30,6 +30,8 @@ use std::process::Command;
 use zip::write::SimpleFileOptions;
 
 const CRATE: &str = "lorentz_formation";
+/// The Cargo profile of the shipped library: release with fat LTO (the workspace Cargo.toml).
+const PROFILE: &str = "dist";
 
 /// (FMI 2 platform folder, FMI 3 platform tuple, library prefix, extension).
 #[cfg(target_os = "linux")]
@@ -71,8 +73,8 @@ fn run() -> Result<(), String> {
     let lib_name = format!("{prefix}{CRATE}.{ext}");
     let mode = build_mode(&root, glibc.as_deref().unwrap_or(DEFAULT_GLIBC))?;
     let lib = match &mode {
-        Mode::Plain { .. } => target.join("release").join(&lib_name),
-        Mode::Baseline { triple, .. } => target.join(triple).join("release").join(&lib_name),
+        Mode::Plain { .. } => target.join(PROFILE).join(&lib_name),
+        Mode::Baseline { triple, .. } => target.join(triple).join(PROFILE).join(&lib_name),
     };
     match &mode {
         Mode::Plain { why } => eprintln!("fmu_build: plain cargo build, no glibc baseline: {why}"),
@@ -88,12 +90,12 @@ fn run() -> Result<(), String> {
         let mut cmd = match &mode {
             Mode::Plain { .. } => {
                 let mut c = Command::new(cargo);
-                c.args(["build", "--release", "--lib", "-p", CRATE]);
+                c.args(["build", "--profile", PROFILE, "--lib", "-p", CRATE]);
                 c
             }
             Mode::Baseline { glibc, triple, tool, python } => {
                 let mut c = Command::new(tool);
-                c.args(["zigbuild", "--release", "--lib", "-p", CRATE, "--target"])
+                c.args(["zigbuild", "--profile", PROFILE, "--lib", "-p", CRATE, "--target"])
                     .arg(format!("{triple}.{glibc}"))
                     .env("CARGO", cargo);
                 if let Some(py) = python {
@@ -172,9 +174,9 @@ const DEFAULT_GLIBC: &str = "2.17";
 
 /// How the library is built.
 enum Mode {
-    /// `cargo build --release --lib`: the binaries need the build machine's glibc.
+    /// `cargo build --profile dist --lib`: the binaries need the build machine's glibc.
     Plain { why: String },
-    /// `cargo-zigbuild zigbuild --release --lib --target <triple>.<glibc>`, with
+    /// `cargo-zigbuild zigbuild --profile dist --lib --target <triple>.<glibc>`, with
     /// `CARGO_ZIGBUILD_PYTHON_PATH` = `python` when zig is that Python's `ziglang` module.
     Baseline { glibc: String, triple: String, tool: PathBuf, python: Option<PathBuf> },
 }

@@ -162,7 +162,7 @@ def test_elf_parser_agrees_with_readelf(fmu_dir):
     if readelf is None:
         pytest.skip("readelf (binutils) not installed: nothing to compare the parser with")
     libs = [packed_library(fmu_dir / FMUS[0])]
-    plain = helpers.TARGET_DIR / "release" / LIB
+    plain = helpers.TARGET_DIR / "dist" / LIB
     if plain.is_file():
         libs.append(plain.read_bytes())
     for i, elf in enumerate(libs):
@@ -206,7 +206,7 @@ def test_packed_binary_is_the_baseline_build(fmu_dir, tmp_path):
     p = fmu_build(tmp_path)
     assert f"fmu_build: glibc baseline {BASELINE_ENV}:" in p.stderr, p.stderr
     assert "plain cargo build" not in p.stderr, p.stderr
-    baseline_lib = helpers.TARGET_DIR / TRIPLE / "release" / LIB
+    baseline_lib = helpers.TARGET_DIR / TRIPLE / "dist" / LIB
     assert baseline_lib.is_file(), f"no zigbuild output at {baseline_lib}"
     for name in FMUS:
         assert packed_library(fmu_dir / name) == baseline_lib.read_bytes(), name
@@ -225,7 +225,7 @@ def test_fallback_to_plain_cargo_without_the_tool(tmp_path):
                   FMU_BUILD_GLIBC="2.17")
     assert "fmu_build: plain cargo build, no glibc baseline: cargo-zigbuild not found" in p.stderr, p.stderr
     assert "requires at most GLIBC_" in p.stderr, p.stderr
-    plain = (helpers.TARGET_DIR / "release" / LIB).read_bytes()
+    plain = (helpers.TARGET_DIR / "dist" / LIB).read_bytes()
     for name in FMUS:
         assert packed_library(tmp_path / name) == plain, name
     print(f"plain build's library: highest {max_glibc(plain)}")
