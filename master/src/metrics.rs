@@ -56,8 +56,11 @@ pub struct Accumulator {
     vel: f64,
     q2: f64,
     f2: f64,
+    /// ‖δρ_H‖² and ‖δρ̇_H‖² of the last sample (its half of the next trapezoid).
+    last_squares: [f64; 2],
     max_position: [f64; 3],
-    max_position_norm: f64,
+    /// max ‖δρ_H‖², whose root is max ‖δρ_H‖ (the root is monotone and correctly rounded).
+    max_position_norm_sq: f64,
     max_charge: f64,
     impulses: usize,
     impulse_sum_sq: f64,
@@ -67,12 +70,11 @@ pub struct Accumulator {
 impl Accumulator {
     /// Takes the next sample (times increasing).
     pub fn sample(&mut self, s: &Sample) {
-        let p = |s: &Sample| s.e.fixed_rows::<3>(0).norm_squared();
-        let v = |s: &Sample| s.e.fixed_rows::<3>(3).norm_squared();
+        let (p, v) = (s.e.fixed_rows::<3>(0).norm_squared(), s.e.fixed_rows::<3>(3).norm_squared());
         if let Some(w0) = &self.last {
             let h = s.t - w0.t;
-            self.pos += 0.5 * h * (p(w0) + p(s));
-            self.vel += 0.5 * h * (v(w0) + v(s));
+            self.pos += 0.5 * h * (self.last_squares[0] + p);
+            self.vel += 0.5 * h * (self.last_squares[1] + v);
             self.q2 += h * w0.q_m * w0.q_m;
             self.f2 += h * w0.f_ct * w0.f_ct;
         } else {
@@ -82,7 +84,8 @@ impl Accumulator {
             *m = m.max(s.e[k].abs());
         }
         self.max_charge = self.max_charge.max(s.q_m.abs());
-        self.max_position_norm = self.max_position_norm.max(s.e.fixed_rows::<3>(0).norm());
+        self.max_position_norm_sq = self.max_position_norm_sq.max(p);
+        self.last_squares = [p, v];
         self.last = Some(*s);
     }
 
@@ -112,7 +115,7 @@ impl Accumulator {
             rms_position: (self.pos / span).sqrt(),
             rms_velocity: (self.vel / span).sqrt(),
             max_position: self.max_position,
-            max_position_norm: self.max_position_norm,
+            max_position_norm: self.max_position_norm_sq.sqrt(),
             // `+ 0.0`: an empty sum is -0.0.
             dv_per_orbit: self.impulse_sum_abs / (span / period) + 0.0,
             max_charge: self.max_charge,

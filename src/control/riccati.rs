@@ -124,7 +124,9 @@ impl<'a> PreparedRate<'a> {
         let Some([a03, a14, a25, a30, a34, a43, a52]) = self.hcw else {
             return self.cont.p_dot_with(b, p);
         };
-        if !p.iter().all(|v| v.is_finite()) {
+        // All finite: v·0 is ±0 for a finite v and NaN otherwise, so the sum is finite exactly
+        // then (one pass without a branch per entry, which the compiler vectorizes).
+        if !p.iter().fold(0.0, |a, v| a + v * 0.0).is_finite() {
             return self.cont.p_dot_with(b, p);
         }
         let pb = p * b;

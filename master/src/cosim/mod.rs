@@ -282,9 +282,9 @@ struct Master<'a, I: Instance> {
 }
 
 impl<I: Instance> Master<'_, I> {
-    /// The exchange at t; returns the sample of this point and the plant's outputs (ρ_H, ρ̇_H,
-    /// r_c, v_c, r_d, v_d).
-    fn exchange(&mut self, t: f64) -> Result<(Sample, [f64; 18]), String> {
+    /// The exchange at t; returns the sample of this point (the plant's outputs ρ_H, ρ̇_H, r_c,
+    /// v_c, r_d, v_d read in it stay in `meas`).
+    fn exchange(&mut self, t: f64) -> Result<Sample, String> {
         self.plant.get(&self.plant_out, &mut self.meas)?;
         let mut sample = Sample { t, ..Default::default() };
         self.next_event = f64::INFINITY;
@@ -316,19 +316,20 @@ impl<I: Instance> Master<'_, I> {
         let mut f = [0.0; 3];
         self.plant.get(&self.f_l, &mut f)?;
         sample.f_ct = Vector3::from(f).norm();
-        Ok((sample, self.meas))
+        Ok(sample)
     }
 
-    fn record(&mut self, (sample, meas): (Sample, [f64; 18])) -> Result<(), String> {
-        let mut row = Row { sample, ..Default::default() };
-        row.hill.copy_from_slice(&meas[..6]);
-        row.eci.copy_from_slice(&meas[6..]);
+    /// Records the sample of the last exchange with its plant outputs (in place in `last`).
+    fn record(&mut self, sample: Sample) -> Result<(), String> {
         if self.ctrl.is_some() {
             self.acc.sample(&sample);
         }
-        self.last = row;
+        let row = &mut self.last;
+        row.sample = sample;
+        row.hill.copy_from_slice(&self.meas[..6]);
+        row.eci.copy_from_slice(&self.meas[6..]);
         self.rows += 1;
-        (self.sink)(&row)
+        (self.sink)(&self.last)
     }
 
     /// Reads the plant's impulse counter; every increment since the last read is an impulse
