@@ -1,6 +1,6 @@
 //! The tabulated law (B_ct from the design window's `InputTable` in the Riccati pass of eq. 19a
 //! and in eq. 20a, only the rows of P that B_ct selects interpolated) against the design and
-//! eq. 20a evaluated as written (`HybridLqr::design_as_written`, `HybridLqr::command_direct`:
+//! eq. 20a evaluated as written (`HybridLqr::as_written`, `HybridLqr::command_direct`:
 //! B_ct(t) from Kepler's equation, the field and the Hill rotation at every stage and point, the
 //! whole P):
 //! the closed loops of every paper 2 scenario agree within 1e-9 relative in their metrics, and the
@@ -64,9 +64,8 @@ fn config(params: &BTreeMap<String, Value>) -> ControllerConfig {
 fn design(config: &ControllerConfig) -> (HybridLqr, HybridLqr) {
     let Formulation::Cartesian(c) = config.formulation else { panic!("a paper 2 scenario") };
     let window = config.window(0, &config.schedule(HorizonMode::Fixed));
-    let law = c.design(config.nominal_orbit(), &config.gravity, config.field, window.clone(), config.grid);
-    let written =
-        HybridLqr::design_as_written(law.model, law.nominal, law.reference, law.weights, window, config.grid);
+    let law = c.design(config.nominal_orbit(), &config.gravity, config.field, window, config.grid);
+    let written = law.as_written(config.grid);
     (law, written)
 }
 

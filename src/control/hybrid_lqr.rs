@@ -225,18 +225,12 @@ impl HybridLqr {
         Self::design_with(model, nominal, reference, weights, window, grid, true)
     }
 
-    /// [`HybridLqr::design`] with eq. 19a's B_ct(t) evaluated from the model at every RK4 stage
-    /// instead of read from the table: the reference the tabulated pass is checked against
-    /// (tests/controller_speed_equivalence.rs).
-    pub fn design_as_written(
-        model: CartesianModel,
-        nominal: KeplerOrbit,
-        reference: Reference,
-        weights: Weights,
-        window: Window,
-        grid: RiccatiGrid,
-    ) -> HybridLqr {
-        Self::design_with(model, nominal, reference, weights, window, grid, false)
+    /// This design redone on `grid` with eq. 19a's B_ct(t) evaluated from the model at every RK4
+    /// stage instead of read from the table: the reference the tabulated pass is checked against
+    /// (master/tests/controller_speed_equivalence.rs).
+    pub fn as_written(&self, grid: RiccatiGrid) -> HybridLqr {
+        let window = Window { start: self.start, end: self.t_f, impulses: self.impulses.clone() };
+        Self::design_with(self.model, self.nominal, self.reference, self.weights, window, grid, false)
     }
 
     fn design_with(
