@@ -222,35 +222,52 @@ impl HybridLqr {
         window: Window,
         grid: RiccatiGrid,
     ) -> HybridLqr {
-        Self::design_with(model, nominal, reference, weights, window, grid, true)
+        let input_table = InputTable::new(&model, window.start, window.end);
+        let riccati = Self::riccati_pass(&model, &weights, &window, grid, input_table.as_ref());
+        HybridLqr {
+            model,
+            nominal,
+            reference,
+            weights,
+            start: window.start,
+            impulses: window.impulses,
+            t_f: window.end,
+            riccati,
+            input_table,
+            forms: CostForms::new(&weights),
+        }
     }
 
-    /// This design redone on `grid` with eq. 19a's B_ct(t) evaluated from the model at every RK4
-    /// stage instead of read from the table: the reference the tabulated pass is checked against
-    /// (master/tests/controller_speed_equivalence.rs).
+    /// This design with its Riccati pass redone on `grid`, eq. 19a's B_ct(t) evaluated from the
+    /// model at every RK4 stage instead of read from the table: the reference the tabulated pass
+    /// is checked against (master/tests/controller_speed_equivalence.rs).
     pub fn as_written(&self, grid: RiccatiGrid) -> HybridLqr {
         let window = Window { start: self.start, end: self.t_f, impulses: self.impulses.clone() };
-        Self::design_with(self.model, self.nominal, self.reference, self.weights, window, grid, false)
+        HybridLqr {
+            riccati: Self::riccati_pass(&self.model, &self.weights, &window, grid, None),
+            input_table: InputTable::new(&self.model, self.start, self.t_f),
+            impulses: window.impulses,
+            forms: CostForms::new(&self.weights),
+            ..*self
+        }
     }
 
-    fn design_with(
-        model: CartesianModel,
-        nominal: KeplerOrbit,
-        reference: Reference,
-        weights: Weights,
-        window: Window,
+    /// The hybrid Riccati pass of eq. 19 over `window` on `grid`, B_ct from `table` (or from the
+    /// model where there is none or outside it).
+    fn riccati_pass(
+        model: &CartesianModel,
+        weights: &Weights,
+        window: &Window,
         grid: RiccatiGrid,
-        tabulated: bool,
-    ) -> HybridLqr {
+        table: Option<&InputTable>,
+    ) -> HybridRiccati {
         let start = window.start;
-        let input_table = InputTable::new(&model, start, window.end);
-        let table = input_table.as_ref().filter(|_| tabulated);
         let b = |tau: f64| {
-            let [x, y, z] = input_f(&model, table, start + tau);
+            let [x, y, z] = input_f(model, table, start + tau);
             Vector6::new(0.0, 0.0, 0.0, x, y, z)
         };
         let cont = ContinuousProblem { a: model.a_ct(), b: &b, q: weights.q_ct, r: weights.r_ct };
-        let riccati = HybridRiccati::solve(
+        HybridRiccati::solve(
             grid.method,
             &cont,
             &|_| weights.impulse_problem(),
@@ -259,19 +276,7 @@ impl HybridLqr {
             window.end - start,
             grid.step,
             grid.store_every,
-        );
-        HybridLqr {
-            model,
-            nominal,
-            reference,
-            weights,
-            start,
-            impulses: window.impulses,
-            t_f: window.end,
-            riccati,
-            input_table,
-            forms: CostForms::new(&weights),
-        }
+        )
     }
 
     /// P at time t, on the given side of an impulse.

@@ -270,11 +270,10 @@ struct Master<'a, I: Instance> {
     last_applied: i64,
     cost: f64,
     next_event: f64,
-    /// From when the controller's impulse_count may change: its next_impulse_time at the last
-    /// exchange (−∞ before the first), less half a communication step (any rounding of the
-    /// impulse time, on either side, is far smaller). The counter changes only when an impulse
-    /// fires, at that time, so between two impulses it is not read at every point.
-    count_from: f64,
+    /// Half a communication step: the controller's impulse_count changes only when an impulse
+    /// fires, at the next_impulse_time it announced (`next_event`, −∞ before the first
+    /// exchange), so it is read only from half a step before that (far more than any rounding of
+    /// the time, on either side), not at every point.
     half_step: f64,
     /// The impulse_count last set on the plant (None before the first exchange): an input keeps
     /// its value, so it is set again only when it changes.
@@ -287,15 +286,15 @@ impl<I: Instance> Master<'_, I> {
     fn exchange(&mut self, t: f64) -> Result<Sample, String> {
         self.plant.get(&self.plant_out, &mut self.meas)?;
         let mut sample = Sample { t, ..Default::default() };
+        let count_due = t >= self.next_event - self.half_step;
         self.next_event = f64::INFINITY;
         if let Some(c) = &mut self.ctrl {
             c.put(&self.ctrl_in_vr, &self.meas)?;
             c.get(&self.ctrl_out_vr, &mut self.out)?;
-            let count = if t >= self.count_from { c.get_int(self.ctrl_count)? } else { self.last_count };
+            let count = if count_due { c.get_int(self.ctrl_count)? } else { self.last_count };
             let out = &self.out;
             sample.q_m = out[0];
             self.next_event = out[1];
-            self.count_from = out[1] - self.half_step;
             self.cost = out[2];
             let dv = Vector3::new(out[3], out[4], out[5]);
             sample.e = Vector6::from_column_slice(&out[6..12]);
@@ -480,8 +479,7 @@ fn run_generic<I: Instance>(
         last_count: 0,
         last_applied: 0,
         cost: 0.0,
-        next_event: f64::INFINITY,
-        count_from: f64::NEG_INFINITY,
+        next_event: f64::NEG_INFINITY,
         half_step: 0.5 * h,
         plant_count_set: None,
     };
