@@ -125,7 +125,7 @@ fn run(a: &Args) -> Result<(metrics::Metrics, f64), String> {
             f_ct: forces.lorentz(t, c.q_m, &r_d, &v_d).norm(),
         });
         if at_end {
-            let m = metrics::compute(&samples, &impulses, cost.total(&c), period);
+            let m = metrics::compute(&samples, &impulses, cost.total(&c, law.terminal_cost(&c)), period);
             return Ok((m, half_impulse_terms));
         }
         if due.is_some() {

@@ -144,7 +144,7 @@ impl Controller for Direct<'_> {
             dv: [cmd.dv.x, cmd.dv.y, cmd.dv.z],
             count: count as i64,
             next_impulse: self.schedule.time(count).unwrap_or(self.window_end),
-            cost: self.cost.total(&cmd),
+            cost: self.cost.total(&cmd, self.law.terminal_cost(&cmd)),
             e_minus: cmd.e_minus,
         }
     }

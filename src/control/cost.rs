@@ -36,9 +36,10 @@ impl HybridCost {
         self.continuous + self.impulses + 0.5 * self.pending_half_step * c.state_cost[0]
     }
 
-    /// The running cost plus ½ eᵀ S e at this point (eq. 18 when the point is t_f).
-    pub fn total(&self, c: &Command) -> f64 {
-        self.running(c) + 0.5 * c.terminal
+    /// The running cost plus ½ eᵀ S e at this point, `terminal` = eᵀ S e (eq. 18 when the point
+    /// is t_f).
+    pub fn total(&self, c: &Command, terminal: f64) -> f64 {
+        self.running(c) + 0.5 * terminal
     }
 
     /// The three accumulators, for an FMU state.

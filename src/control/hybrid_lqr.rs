@@ -359,7 +359,9 @@ impl HybridLqr {
     /// [`ControlLaw::command`] with eq. 20a evaluated as written ([`HybridLqr::charge_direct`]):
     /// the reference the tabulated law is checked against (tests/controller_speed_equivalence.rs).
     pub fn command_direct(&self, t: f64, m: &Measurement, impulse: Option<f64>) -> Command {
-        self.command_with(t, m, impulse, |e| self.charge_direct(t, e, Side::After))
+        let mut c = Command::default();
+        self.command_with(t, m, impulse, |e| self.charge_direct(t, e, Side::After), &mut c);
+        c
     }
 
     /// Eq. 17, then eq. 20b for a due impulse and eq. 20a (by `charge`) from the post-impulse error.
@@ -369,7 +371,8 @@ impl HybridLqr {
         m: &Measurement,
         impulse: Option<f64>,
         charge: impl Fn(&Vector6<f64>) -> f64,
-    ) -> Command {
+        out: &mut Command,
+    ) {
         let (rho_ref, rho_dot_ref) = self.reference_state(t, &m.r_c, &m.v_c);
         let e_minus = Self::error(m, &(rho_ref, rho_dot_ref));
         let dv = impulse.map_or_else(Vector3::zeros, |t_k| self.impulse(t_k, &e_minus));
@@ -389,7 +392,7 @@ impl HybridLqr {
             Some(_) => (f.q_ct.eval(&e_plus), f.q_ds.eval(&e_minus) + (dv.transpose() * w.r_ds * dv)[0]),
             None => (state_minus, 0.0),
         };
-        Command {
+        *out = Command {
             e_minus,
             x: Vector6::zeros(),
             rho_ref,
@@ -399,8 +402,7 @@ impl HybridLqr {
             state_cost: [state_minus, state_plus],
             input_cost: w.r_ct * q_m * q_m,
             impulse_cost,
-            terminal: f.s.eval(&e_minus),
-        }
+        };
     }
 
     /// [`ControlLaw::command`] with every term of eq. 18 evaluated at every point (the post-impulse
@@ -427,7 +429,6 @@ impl HybridLqr {
             state_cost: [f.q_ct.eval(&e_minus), f.q_ct.eval(&e_plus)],
             input_cost: w.r_ct * q_m * q_m,
             impulse_cost: f.q_ds.eval(&e_minus) + (dv.transpose() * w.r_ds * dv)[0],
-            terminal: f.s.eval(&e_minus),
         }
     }
 }
@@ -435,7 +436,17 @@ impl HybridLqr {
 impl ControlLaw for HybridLqr {
     /// Eq. 17, then eq. 20b for a due impulse and eq. 20a from the post-impulse error.
     fn command(&self, t: f64, m: &Measurement, impulse: Option<f64>) -> Command {
-        self.command_with(t, m, impulse, |e| self.charge(t, e))
+        let mut c = Command::default();
+        self.command_into(t, m, impulse, &mut c);
+        c
+    }
+
+    fn command_into(&self, t: f64, m: &Measurement, impulse: Option<f64>, out: &mut Command) {
+        self.command_with(t, m, impulse, |e| self.charge(t, e), out);
+    }
+
+    fn terminal_cost(&self, c: &Command) -> f64 {
+        self.forms.s.eval(&c.e_minus)
     }
 
     fn is_finite(&self) -> bool {
@@ -576,7 +587,7 @@ mod tests {
                 .chain(&c.dv)
                 .map(|x| x.to_bits())
                 .collect();
-            v.extend([c.q_m, c.state_cost[0], c.state_cost[1], c.input_cost, c.terminal].map(f64::to_bits));
+            v.extend([c.q_m, c.state_cost[0], c.state_cost[1], c.input_cost].map(f64::to_bits));
             v
         };
         let mut full = paper2(0.3, 0.0);

@@ -56,14 +56,22 @@ pub struct Command {
     /// Impulse cost eᵀQ_ds e + νᵀR_ds ν of an impulse here (the Cartesian law leaves it 0 at a
     /// point without one, where it is never booked).
     pub impulse_cost: f64,
-    /// Terminal cost density eᵀ S e at this point.
-    pub terminal: f64,
 }
 
 /// A designed law of either formulation.
 pub trait ControlLaw: Send {
     /// The command at t from the measurement; `impulse` is t_k when an impulse fires here.
     fn command(&self, t: f64, m: &Measurement, impulse: Option<f64>) -> Command;
+    /// [`ControlLaw::command`] written into `out` (the FMU's outputs at every point), where a law
+    /// can fill it without a copy of the whole command.
+    fn command_into(&self, t: f64, m: &Measurement, impulse: Option<f64>, out: &mut Command) {
+        *out = self.command(t, m, impulse);
+    }
+    /// Eq. 18's terminal density eᵀ S e at the point of `c` (0 for a law without a terminal
+    /// term): computed when the cost is read, not at every point.
+    fn terminal_cost(&self, _c: &Command) -> f64 {
+        0.0
+    }
     /// Every stored gain is finite (a backward Riccati pass that diverged is not).
     fn is_finite(&self) -> bool;
     /// Bytes the design holds (the stored Riccati solution).

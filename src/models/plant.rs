@@ -252,8 +252,6 @@ struct Outputs {
     /// Deputy velocity relative to the co-rotating field, v_rel = v_d - ω_E × r_d (for f_l).
     v_rel: Vector3<f64>,
     f_l: Vector3<f64>,
-    /// |r_c| - R_e and |r_d| - R_e: the event indicators of an impact.
-    altitude: [f64; 2],
 }
 
 /// Columns of [`Outputs::measured`].
@@ -315,6 +313,13 @@ impl PlantModel {
                 "an impulse of {dv} m/s exceeds {WARN_DV} m/s, far beyond formation-keeping thrust"
             ));
         }
+    }
+
+    /// |r| − R_e of the output position in column `col` (R_C or R_D): computed when read, as few
+    /// masters read it (the step checks the impact on the state itself).
+    fn altitude(&self, col: usize) -> f64 {
+        let r_e = self.plant.as_ref().map_or(0.0, |p| p.forces.gravity.r_e);
+        self.out.measured.column(col).norm() - r_e
     }
 
     fn plant(&self) -> Result<&Plant, ModelError> {
@@ -393,8 +398,8 @@ fn table() -> Vec<Variable<PlantModel>> {
         .real("dv_total", "m/s", "Sum of the magnitudes of the impulses applied so far (each impulse_scale times the commanded dv)", Output, |m, _| m.plant.as_ref().map_or(0.0, |p| p.dv_total), None)
         .discrete(1)
         .integer("impulses_applied", "Number of impulses applied so far", Output, None, None, |m| m.plant.as_ref().map_or(0, |p| p.impulses_applied), None)
-        .real("altitude_chief", "m", "Chief distance above the sphere of radius R_e, |r_c| - R_e (event indicator: impact at 0)", Output, |m, _| m.out.altitude[0], None)
-        .real("altitude_deputy", "m", "Deputy distance above the sphere of radius R_e, |r_d| - R_e (event indicator: impact at 0)", Output, |m, _| m.out.altitude[1], None)
+        .real("altitude_chief", "m", "Chief distance above the sphere of radius R_e, |r_c| - R_e (event indicator: impact at 0)", Output, |m, _| m.altitude(R_C), None)
+        .real("altitude_deputy", "m", "Deputy distance above the sphere of radius R_e, |r_d| - R_e (event indicator: impact at 0)", Output, |m, _| m.altitude(R_D), None)
         .real_vec3("rho_eci", "m", "Deputy position relative to the chief, ECI (continuous state, eq. 7)", Local, false, |m, k| m.plant.as_ref().map_or(0.0, |p| p.x[6 + k]), None)
         .nominal(3, 1e3)
         .real_vec3("rhodot_eci", "m/s", "Deputy velocity relative to the chief, ECI (continuous state)", Local, false, |m, k| m.plant.as_ref().map_or(0.0, |p| p.x[9 + k]), None)
@@ -548,17 +553,15 @@ impl Model for PlantModel {
     }
 
     fn update_outputs(&mut self) {
-        let Some(p) = &self.plant else { return };
+        let Some(p) = &mut self.plant else { return };
         let (rho, rho_dot) = p.hill_state();
         let (r_c, v_c) = p.chief();
         let (r_d, v_d) = p.deputy();
         let b = p.field_at_deputy();
         let v_rel = lorentz::relative_velocity(&p.forces.field.omega_vec(), &r_d, &v_d);
-        let r_e = p.forces.gravity.r_e;
-        let altitude = [r_c.norm() - r_e, r_d.norm() - r_e];
         let f_l = Vector3::zeros();
         let measured = Matrix3x6::from_columns(&[rho, rho_dot, r_c, v_c, r_d, v_d]);
-        self.out = Outputs { measured, b, v_rel, f_l, altitude };
+        self.out = Outputs { measured, b, v_rel, f_l };
         self.update_feedthrough();
     }
 

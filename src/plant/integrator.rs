@@ -32,11 +32,12 @@ impl Default for Integrator {
 
 /// One classical RK4 step of length h.
 pub fn rk4_step(forces: &Forces, q_m: f64, t: f64, x: &State, h: f64) -> State {
-    rk4_step_parts(forces, q_m, t, &Parts::of(x), h, &forces.field.orientation(t)).0.state()
+    rk4_step_parts(forces, q_m, t, &Parts::of(x), h, &forces.field.orientation(t), None).0.state()
 }
 
 /// One classical RK4 step of length h over the state's parts, from the field orientation `start`
-/// at t (the caller's, e.g. the previous step's end); returns the new parts and the orientation at
+/// at t (the caller's, e.g. the previous step's end) and, when the caller has it, the field at the
+/// deputy there (`b_start`, e.g. the plant's outputs'); returns the new parts and the orientation at
 /// t + h, which the next step starting at that same time value reuses. The same operations as on
 /// 12-vectors, so the same bits; the Earth rotation's sin/cos is taken twice per step (t + h/2,
 /// t + h) instead of three times.
@@ -47,10 +48,14 @@ pub fn rk4_step_parts(
     x: &Parts,
     h: f64,
     start: &Orientation,
+    b_start: Option<Vector3<f64>>,
 ) -> (Parts, Orientation) {
     let mid = forces.field.orientation(t + 0.5 * h);
     let end = forces.field.orientation(t + h);
-    let k1 = forces.parts_derivative_at(start, q_m, x);
+    let k1 = match b_start {
+        Some(b) => forces.parts_derivative_in_field(start, q_m, x, Some(b)).0,
+        None => forces.parts_derivative_at(start, q_m, x),
+    };
     let (k2, k3) = if forces.reuse_midpoint_field {
         let (k2, b) = forces.parts_derivative_in_field(&mid, q_m, &x.plus_scaled(&k1, 0.5 * h), None);
         (k2, forces.parts_derivative_in_field(&mid, q_m, &x.plus_scaled(&k2, 0.5 * h), Some(b)).0)
@@ -84,6 +89,13 @@ struct MemoEntry {
     t: u64,
     key: [u64; 6],
     orientation: Orientation,
+    /// The field at a deputy position (its bits) at this time, when one was asked for.
+    deputy: Option<([u64; 3], Vector3<f64>)>,
+}
+
+/// The bits of a position, the key of [`MemoEntry::deputy`].
+fn position_bits(r: &Vector3<f64>) -> [u64; 3] {
+    [r.x.to_bits(), r.y.to_bits(), r.z.to_bits()]
 }
 
 impl PartialEq for OrientationMemo {
@@ -141,7 +153,31 @@ impl OrientationMemo {
     /// As [`OrientationMemo::keep`], with `key` = `field_key(field)` computed by the caller.
     #[inline]
     fn keep_keyed(&mut self, key: [u64; 6], t: f64, orientation: Orientation) {
-        self.0 = Some(MemoEntry { t: t.to_bits(), key, orientation });
+        self.0 = Some(MemoEntry { t: t.to_bits(), key, orientation, deputy: None });
+    }
+
+    /// The field of `field` at position r and time t (the plant's outputs' field at the deputy),
+    /// kept with the orientation, so that an RK4 step starting from there takes it for its first
+    /// stage.
+    pub fn field_at(&mut self, field: &Field, t: f64, r: &Vector3<f64>) -> Vector3<f64> {
+        let key = field_key(field);
+        let orientation = self.orientation_keyed(field, &key, t);
+        let b = field.field_at(&orientation, r);
+        self.0 = Some(MemoEntry { t: t.to_bits(), key, orientation, deputy: Some((position_bits(r), b)) });
+        b
+    }
+
+    /// The field kept by [`OrientationMemo::field_at`] for these t, field and position bits.
+    #[inline]
+    fn deputy_field_keyed(&self, key: &[u64; 6], t: f64, r: &Vector3<f64>) -> Option<Vector3<f64>> {
+        match &self.0 {
+            Some(MemoEntry { t: kept_t, key: kept_key, deputy: Some((kept_r, b)), .. })
+                if *kept_t == t.to_bits() && same_key(kept_key, key) && *kept_r == position_bits(r) =>
+            {
+                Some(*b)
+            }
+            _ => None,
+        }
     }
 }
 
@@ -211,7 +247,9 @@ pub fn advance_with(
             for k in 0..n {
                 let tk = t + k as f64 * h;
                 let start = memo.orientation_keyed(&forces.field, &key, tk);
-                let (next, end) = rk4_step_parts(forces, q_m, tk, &y, h, &start);
+                // The first substep starts where the plant's outputs took the field at the deputy.
+                let b_start = if k == 0 { memo.deputy_field_keyed(&key, tk, &(y.r_c + y.rho)) } else { None };
+                let (next, end) = rk4_step_parts(forces, q_m, tk, &y, h, &start, b_start);
                 memo.keep_keyed(key, tk + h, end);
                 y = next;
             }
@@ -318,8 +356,10 @@ mod tests {
     /// Over 3000 communication steps of 0.1 s (one substep each, the memo carrying the end's
     /// orientation to the next start) and 300 of 0.35 s (four substeps each), the plant's path
     /// [`advance_with`] gives the same bits as the reference RK4, for the dipole with uniform and
-    /// ERA rotation, with and without the midpoint reuse, with IGRF, uncharged and charged; and the
-    /// memo's field at the end equals a fresh evaluation bit for bit.
+    /// ERA rotation, with and without the midpoint reuse, with IGRF, uncharged and charged, with the
+    /// field at the deputy kept in the memo at every other start (as the plant's outputs keep it)
+    /// and taken by the first stage; and the memo's field at the end equals a fresh evaluation bit
+    /// for bit.
     #[test]
     fn parts_and_carried_orientation_give_the_reference_bits() {
         let dipole = Forces {
@@ -357,7 +397,17 @@ mod tests {
                 let integrator = Integrator::Rk4 { step: 0.1 };
                 let (mut memory, mut memo) = (AdaptiveMemory::default(), OrientationMemo::default());
                 let (mut x, mut y, mut t) = (initial(), initial(), 17.0);
-                for _ in 0..steps {
+                for step in 0..steps {
+                    if step % 2 == 0 {
+                        let r_d = x.fixed_rows::<3>(0) + x.fixed_rows::<3>(6);
+                        let kept = memo.field_at(&forces.field, t, &r_d);
+                        assert_eq!(kept.map(f64::to_bits), forces.field.field(t, &r_d).map(f64::to_bits));
+                        let y = Parts::of(&x);
+                        let key = field_key(&forces.field);
+                        assert_eq!(memo.deputy_field_keyed(&key, t, &(y.r_c + y.rho)), Some(kept));
+                        assert_eq!(memo.deputy_field_keyed(&key, t + 1e-9, &(y.r_c + y.rho)), None);
+                        assert_eq!(memo.deputy_field_keyed(&key, t, &(y.r_c + y.v_c)), None);
+                    }
                     x = advance_with(&forces, &integrator, &mut memory, &mut memo, q_m, t, &x, big_h)
                         .unwrap();
                     let n = rk4_substeps(big_h, 0.1);

@@ -143,10 +143,10 @@ impl Plant {
         self.hill_frame().to_hill(&rho, &rho_dot)
     }
 
-    /// Field at the deputy [T], ECI.
-    pub fn field_at_deputy(&self) -> Vector3<f64> {
-        let field = &self.forces.field;
-        field.field_at(&self.orientation_memo.orientation(field, self.t), &self.deputy().0)
+    /// Field at the deputy [T], ECI (kept for the first RK4 stage of a step from here).
+    pub fn field_at_deputy(&mut self) -> Vector3<f64> {
+        let r_d = self.deputy().0;
+        self.orientation_memo.field_at(&self.forces.field, self.t, &r_d)
     }
 
     /// Applies an impulse Δv given in the Hill frame: ρ̇_H jumps by Δv (eq. 10b), i.e. the

@@ -268,7 +268,6 @@ struct Master<'a, I: Instance> {
     impulse_times: Vec<f64>,
     last_count: i64,
     last_applied: i64,
-    cost: f64,
     next_event: f64,
     /// Half a communication step: the controller's impulse_count changes only when an impulse
     /// fires, at the next_impulse_time it announced (`next_event`, −∞ before the first
@@ -292,13 +291,13 @@ impl<I: Instance> Master<'_, I> {
             c.put(&self.ctrl_in_vr, &self.meas)?;
             c.get(&self.ctrl_out_vr, &mut self.out)?;
             let count = if count_due { c.get_int(self.ctrl_count)? } else { self.last_count };
+            // next_impulse_time, q_m, dv, e_pos, e_vel: the controller's value-reference order.
             let out = &self.out;
-            sample.q_m = out[0];
-            self.next_event = out[1];
-            self.cost = out[2];
-            let dv = Vector3::new(out[3], out[4], out[5]);
-            sample.e = Vector6::from_column_slice(&out[6..12]);
-            self.plant.put(&self.plant_q_dv, &[out[0], out[3], out[4], out[5]])?;
+            self.next_event = out[0];
+            sample.q_m = out[1];
+            let dv = Vector3::new(out[2], out[3], out[4]);
+            sample.e = Vector6::from_column_slice(&out[5..11]);
+            self.plant.put(&self.plant_q_dv, &out[1..5])?;
             if self.plant_count_set != Some(count) {
                 self.plant.put_int(self.plant_count, count)?;
                 self.plant_count_set = Some(count);
@@ -417,7 +416,7 @@ fn run_generic<I: Instance>(
         None => None,
     };
     let ctrl_in = names(&["rho", "rhodot", "r_c", "v_c", "r_d", "v_d"]);
-    let mut ctrl_out_names = vec!["q_m".to_string(), "next_impulse_time".to_string(), "J".to_string()];
+    let mut ctrl_out_names = vec!["next_impulse_time".to_string(), "q_m".to_string()];
     ctrl_out_names.extend(names(&["dv", "e_pos", "e_vel"]));
     let (ctrl_in_vr, ctrl_out_vr, ref_vr, ctrl_count) = match &ctrl {
         Some(c) => (
@@ -478,7 +477,6 @@ fn run_generic<I: Instance>(
         impulse_times: Vec::new(),
         last_count: 0,
         last_applied: 0,
-        cost: 0.0,
         next_event: f64::NEG_INFINITY,
         half_step: 0.5 * h,
         plant_count_set: None,
@@ -566,11 +564,20 @@ fn run_generic<I: Instance>(
         }
         progress(t);
     }
+    // Eq. 18's J: the controller's output at the last point, read once there.
+    let cost = match &mut m.ctrl {
+        Some(c) => {
+            let (vr, mut j) = (c.vr("J")?.0, [0.0]);
+            c.get(&[vr], &mut j)?;
+            j[0]
+        }
+        None => 0.0,
+    };
     m.plant.inst.terminate().map_err(|e| format!("plant: {e}"))?;
     if let Some(c) = &mut m.ctrl {
         c.inst.terminate().map_err(|e| format!("controller: {e}"))?;
     }
-    let metrics = m.ctrl.is_some().then(|| m.acc.finish(m.cost, period));
+    let metrics = m.ctrl.is_some().then(|| m.acc.finish(cost, period));
     Ok(RunResult {
         last: m.last,
         rows: m.rows,

@@ -170,7 +170,7 @@ fn table() -> Vec<Variable<ControllerModel>> {
         .real_vec3("rhodot_ref", "m/s", "Reference relative velocity (eq. 13 or 15), Hill frame", Output, false, |m, k| m.out.cmd.rho_dot_ref[k], None)
         .run(3, |m| m.out.cmd.rho_dot_ref.as_slice(), None)
         .real("J_running", "1", "Hybrid cost of eq. 18 accrued so far (trapezoid over communication points), without the terminal term", Output, |m, _| m.cost.running(&m.out.cmd), None)
-        .real("J", "1", "J_running plus the terminal term 1/2 e^T S e at this point (equals eq. 18 at t_f)", Output, |m, _| m.cost.total(&m.out.cmd), None)
+        .real("J", "1", "J_running plus the terminal term 1/2 e^T S e at this point (equals eq. 18 at t_f)", Output, |m, _| m.cost.total(&m.out.cmd, m.plan.as_ref().map_or(0.0, |p| p.law().terminal_cost(&m.out.cmd))), None)
         .real("x_a", "m", "Mean-element error x = (z_d - z_c) - dz_r, semimajor axis (formulation 1, eq. 7)", Output, |m, _| m.out.cmd.x[0], None)
         .real("x_i", "rad", "Mean-element error, inclination (formulation 1)", Output, |m, _| m.out.cmd.x[1], None)
         .real("x_raan", "rad", "Mean-element error, RAAN (formulation 1)", Output, |m, _| m.out.cmd.x[2], None)
@@ -245,13 +245,16 @@ impl Model for ControllerModel {
         let next =
             |pending: bool| schedule.time(self.fired + pending as usize).unwrap_or_else(|| plan.window_end());
         let m = self.measurement();
-        self.out = if m.usable(self.needs_deputy) {
-            let cmd = plan.law().command(self.t, &m, due);
-            Outputs { cmd, pending: due.is_some(), next_impulse: next(due.is_some()), valid: true }
+        if m.usable(self.needs_deputy) {
+            let next_impulse = next(due.is_some());
+            // In place: the command is some 200 bytes, written once per point.
+            plan.law().command_into(self.t, &m, due, &mut self.out.cmd);
+            let o = &mut self.out;
+            (o.pending, o.next_impulse, o.valid) = (due.is_some(), next_impulse, true);
         } else {
             // No measurement yet: command nothing, keep any due impulse pending.
-            Outputs { next_impulse: next(false), ..Default::default() }
-        };
+            self.out = Outputs { next_impulse: next(false), ..Default::default() };
+        }
     }
 
     fn next_event_time(&self) -> Option<f64> {
