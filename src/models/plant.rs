@@ -460,20 +460,24 @@ impl Model for PlantModel {
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &dyn Logger) -> Result<(), ModelError> {
-        if self.p.integrator == 0 {
+        // h / rk4_step ≤ MAX_RK4_SUBSTEPS, without a division per step (a NaN is over it).
+        if self.p.integrator == 0 && (h > MAX_RK4_SUBSTEPS * self.p.rk4_step || h.is_nan()) {
             let n = h / self.p.rk4_step;
-            if n.is_nan() || n > MAX_RK4_SUBSTEPS {
-                return Err(ModelError::Discard(format!(
-                    "a communication step of {h} s needs {n:.3e} RK4 substeps of rk4_step = {} s, over the limit of {MAX_RK4_SUBSTEPS:.0e} per step (a few seconds): take shorter communication steps or a larger rk4_step",
-                    self.p.rk4_step
-                )));
-            }
+            return Err(ModelError::Discard(format!(
+                "a communication step of {h} s needs {n:.3e} RK4 substeps of rk4_step = {} s, over the limit of {MAX_RK4_SUBSTEPS:.0e} per step (a few seconds): take shorter communication steps or a larger rk4_step",
+                self.p.rk4_step
+            )));
         }
         self.warn_regime(log);
         let u = self.u;
         let plant = self.plant_mut()?;
         plant.t = t;
         plant.step(&u, h)?;
+        // |r| ≤ R_e as |r|² ≤ R_e² (no square root per step); the altitudes for the message only.
+        let r_e2 = plant.forces.gravity.r_e * plant.forces.gravity.r_e;
+        if plant.chief().0.norm_squared() > r_e2 && plant.deputy().0.norm_squared() > r_e2 {
+            return Ok(());
+        }
         let mut z = [0.0; 2];
         self.event_indicators(&mut z)?;
         if let Some(k) = z.iter().position(|h| *h <= 0.0) {

@@ -219,6 +219,7 @@ impl Forces {
     }
 
     /// [`Forces::derivative_in_field`] over the state's parts.
+    #[inline(always)]
     pub fn parts_derivative_in_field(
         &self,
         o: &Orientation,
