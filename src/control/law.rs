@@ -113,7 +113,7 @@ impl QuadForm {
     /// xᵀ M x.
     pub fn eval(&self, x: &Vector6<f64>) -> f64 {
         match &self.diagonal {
-            Some(d) if x.iter().all(|v| v.is_finite()) => {
+            Some(d) if x.as_slice().iter().fold(true, |all, v| all & v.is_finite()) => {
                 let mut s = 0.0;
                 for j in 0..6 {
                     s += x[j] * d[j] * x[j];

@@ -124,35 +124,36 @@ impl<'a> PreparedRate<'a> {
         let Some([a03, a14, a25, a30, a34, a43, a52]) = self.hcw else {
             return self.cont.p_dot_with(b, p);
         };
-        // All finite: v·0 is ±0 for a finite v and NaN otherwise, so the sum is finite exactly
-        // then (one pass without a branch per entry, which the compiler vectorizes).
-        if !p.iter().fold(0.0, |a, v| a + v * 0.0).is_finite() {
+        // All finite, in one pass over the 36 stored values without a branch per entry (the
+        // matrix's own iterator, a strided one, took some 900 instructions here).
+        if !p.as_slice().iter().fold(true, |all, v| all & v.is_finite()) {
             return self.cont.p_dot_with(b, p);
         }
         let pb = p * b;
         let (q, r) = (&self.cont.q, self.cont.r);
-        // (P A)_ij = Σ_k P_ik A_kj over column j's nonzeros; (Aᵀ P)_ij = Σ_k A_ki P_kj over
-        // column i's.
-        let pa = |i: usize, j: usize| match j {
-            0 => 0.0 + p[(i, 3)] * a30,
-            1 => 0.0,
-            2 => 0.0 + p[(i, 5)] * a52,
-            3 => 0.0 + p[(i, 0)] * a03 + p[(i, 4)] * a43,
-            4 => 0.0 + p[(i, 1)] * a14 + p[(i, 3)] * a34,
-            _ => 0.0 + p[(i, 2)] * a25,
-        };
-        let ap = |i: usize, j: usize| match i {
-            0 => 0.0 + a30 * p[(3, j)],
-            1 => 0.0,
-            2 => 0.0 + a52 * p[(5, j)],
-            3 => 0.0 + a03 * p[(0, j)] + a43 * p[(4, j)],
-            4 => 0.0 + a14 * p[(1, j)] + a34 * p[(3, j)],
-            _ => 0.0 + a25 * p[(2, j)],
-        };
+        // (P A)_ij = Σ_k P_ik A_kj over column j's nonzeros, (Aᵀ P)_ij = Σ_k A_ki P_kj over
+        // column i's, both stored by column ([j][i]): written out per column and row, so that the
+        // loops over the other index are straight-line arithmetic (a `match` on the index inside
+        // the loops over both took two table jumps per entry).
+        let (mut pa, mut ap) = ([[0.0f64; 6]; 6], [[0.0f64; 6]; 6]);
+        for i in 0..6 {
+            pa[0][i] = 0.0 + p[(i, 3)] * a30;
+            pa[2][i] = 0.0 + p[(i, 5)] * a52;
+            pa[3][i] = 0.0 + p[(i, 0)] * a03 + p[(i, 4)] * a43;
+            pa[4][i] = 0.0 + p[(i, 1)] * a14 + p[(i, 3)] * a34;
+            pa[5][i] = 0.0 + p[(i, 2)] * a25;
+        }
+        for (j, ap) in ap.iter_mut().enumerate() {
+            ap[0] = 0.0 + a30 * p[(3, j)];
+            ap[2] = 0.0 + a52 * p[(5, j)];
+            ap[3] = 0.0 + a03 * p[(0, j)] + a43 * p[(4, j)];
+            ap[4] = 0.0 + a14 * p[(1, j)] + a34 * p[(3, j)];
+            ap[5] = 0.0 + a25 * p[(2, j)];
+        }
         let mut out = Matrix6::zeros();
         for j in 0..6 {
             for i in 0..6 {
-                out[(i, j)] = -(pa(i, j) + ap(i, j) - pb[i] * pb[j] / r + q[(i, j)]);
+                out[(i, j)] = -(pa[j][i] + ap[j][i] - pb[i] * pb[j] / r + q[(i, j)]);
             }
         }
         out

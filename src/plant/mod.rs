@@ -186,7 +186,7 @@ impl Plant {
             &self.x,
             h,
         )?;
-        if self.x.iter().any(|v| !v.is_finite()) {
+        if !self.x.as_slice().iter().fold(true, |all, v| all & v.is_finite()) {
             return Err(format!("state became non-finite at t = {} s", self.t));
         }
         self.t += h;
