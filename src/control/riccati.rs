@@ -6,6 +6,7 @@
 //! accurate, like both integrations).
 
 use nalgebra::{Matrix3, Matrix6, Matrix6x3, SMatrix, Vector6};
+use std::cell::Cell;
 
 /// Upper triangle of a symmetric 6×6 matrix.
 type Packed = [f64; 21];
@@ -553,6 +554,9 @@ pub struct HybridRiccati {
     segments: Vec<Segment>,
     p0_minus: Option<Packed>,
     t_f: f64,
+    /// The segment of the last lookup: a law asks at times that advance, mostly in the same
+    /// segment, so it is tried first (a cache: the segment found is the same).
+    last_segment: Cell<usize>,
 }
 
 impl HybridRiccati {
@@ -621,7 +625,7 @@ impl HybridRiccati {
         }
         segments.reverse();
         let p0_minus = impulses.contains(&0.0).then(|| pack(&imp(0.0).jump(&p)));
-        HybridRiccati { segments, p0_minus, t_f }
+        HybridRiccati { segments, p0_minus, t_f, last_segment: Cell::new(0) }
     }
 
     /// P at time t (cubic Hermite between nodes); at an impulse time, `side` picks P(t⁻) or P(t⁺).
@@ -663,12 +667,29 @@ impl HybridRiccati {
         out
     }
 
+    /// The last segment whose t0 ≤ t (the first when none is): the last lookup's, or the one
+    /// after it, when that holds t; else the binary search.
+    fn segment_of(&self, t: f64) -> usize {
+        let segs = &self.segments;
+        let holds =
+            |i: usize| segs.get(i).is_some_and(|s| s.t0 <= t) && segs.get(i + 1).is_none_or(|s| s.t0 > t);
+        let last = self.last_segment.get();
+        let i = if holds(last) {
+            last
+        } else if holds(last + 1) {
+            last + 1
+        } else {
+            segs.partition_point(|s| s.t0 <= t).saturating_sub(1)
+        };
+        self.last_segment.set(i);
+        i
+    }
+
     /// The segment, node k and cubic Hermite weights (h00, h10, h01, h11) of P at t on `side`.
     fn hermite(&self, t: f64, side: Side) -> (&Segment, usize, [f64; 4]) {
         let t = t.clamp(0.0, self.t_f);
         // The segment whose [t0, t1) holds t; at a boundary Before means the earlier segment.
-        let idx = self.segments.partition_point(|s| s.t0 <= t);
-        let mut i = idx.saturating_sub(1);
+        let mut i = self.segment_of(t);
         if side == Side::Before && i > 0 && t == self.segments[i].t0 {
             i -= 1;
         }
@@ -963,6 +984,21 @@ mod tests {
             for j in 0..6 {
                 assert_eq!(packed[packed_index(i, j)], m[(i, j)]);
             }
+        }
+    }
+
+    /// The segment lookup with the last one kept is the binary search's, for times that advance
+    /// step by step across every impulse, jump back and forth, and lie outside the window.
+    #[test]
+    fn kept_segment_equals_the_search() {
+        let (r, impulses) = solve_paper2(RiccatiMethod::Rk4, 4, 1.0);
+        let search = |t: f64| r.segments.partition_point(|s| s.t0 <= t).saturating_sub(1);
+        let mut times: Vec<f64> = (0..6000).map(|k| k as f64 * 9.7).collect();
+        times.extend(impulses.iter().flat_map(|&t| [t, t.next_down(), t.next_up()]));
+        times.extend((0..500).map(|k| ((k * 7919) % 5000) as f64 * 11.3));
+        times.extend([-1.0, 0.0, r.t_f, r.t_f + 5.0]);
+        for t in times {
+            assert_eq!(r.segment_of(t), search(t), "t = {t}");
         }
     }
 

@@ -183,8 +183,12 @@ impl OrientationMemo {
 
 /// Number of equal RK4 substeps used for a communication step H with maximum step h.
 pub fn rk4_substeps(big_h: f64, h: f64) -> usize {
-    // The 1e-9 slack makes H = k·h (up to rounding) take exactly k substeps.
-    ((big_h / h) * (1.0 - 1e-9)).ceil().max(1.0) as usize
+    // The 1e-9 slack makes H = k·h (up to rounding) take exactly k substeps. The ceiling by
+    // truncation and one comparison (`f64::ceil` is a libm call on baseline x86-64): the cast
+    // saturates and takes NaN to 0, so this is `x.ceil().max(1.0) as usize` for every x.
+    let x = (big_h / h) * (1.0 - 1e-9);
+    let n = x as usize;
+    if (n as f64) < x { n.saturating_add(1) } else { n.max(1) }
 }
 
 /// The state with time appended, so the system integrated by DOP853 is autonomous.
@@ -290,6 +294,28 @@ pub fn advance_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The substep count without `f64::ceil` is the ceiling form's for communication steps from
+    /// 1e-12 s to 1e22 s, exact multiples of h and their neighbours, zero, negative, infinite and
+    /// NaN steps.
+    #[test]
+    fn substeps_equal_the_ceiling_form() {
+        let reference = |big_h: f64, h: f64| ((big_h / h) * (1.0 - 1e-9)).ceil().max(1.0) as usize;
+        let mut cases = vec![0.0, -0.0, -1.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 0.1, 0.35, 60.0];
+        for k in -12..23 {
+            let x = 10f64.powi(k);
+            cases.extend([x, x * 0.7, x * 3.3, -x]);
+        }
+        for k in 1..2000 {
+            let m = k as f64 * 0.1;
+            cases.extend([m, m.next_up(), m.next_down(), m * (1.0 + 1e-9), m * (1.0 + 2e-9)]);
+        }
+        for big_h in cases {
+            for h in [0.1, 0.05, 1.0, 1e-3] {
+                assert_eq!(rk4_substeps(big_h, h), reference(big_h, h), "H = {big_h:e}, h = {h}");
+            }
+        }
+    }
 
     /// The key compare without `memcmp` agrees with `==` on the arrays (the old form).
     #[test]
