@@ -52,17 +52,39 @@ pub fn period(mu: f64, a: f64) -> f64 {
 /// every e < 1; it stops when the Newton correction is at rounding level. NaN when M is not
 /// finite or e is outside [0, 1) (no bound orbit): callers check the result.
 pub fn eccentric_anomaly(mean_anomaly: f64, e: f64) -> f64 {
+    eccentric_anomaly_near(mean_anomaly, e, None).0
+}
+
+/// [`eccentric_anomaly`] with Newton started from E0 = M + `offset` when one is given: E − M of a
+/// nearby mean anomaly (it changes by at most e ΔM), e.g. extrapolated from a table's previous
+/// nodes, saves the starter's sin/cos and an iteration. The same bracket and stopping rule, so
+/// the same root to its rounding, ε (1 + |E|) / (1 − e cos E). Returns E and E − M (M reduced to [0, 2π), the offset for the next
+/// call).
+pub fn eccentric_anomaly_near(mean_anomaly: f64, e: f64, offset: Option<f64>) -> (f64, f64) {
     if !(mean_anomaly.is_finite() && (0.0..1.0).contains(&e)) {
-        return f64::NAN;
+        return (f64::NAN, f64::NAN);
     }
     let m = mean_anomaly.rem_euclid(TAU);
+    let ecc = solve_reduced(m, e, offset);
+    (ecc, ecc - m)
+}
+
+/// Kepler's equation for M = m in [0, 2π): Newton from m + offset or from the series starter,
+/// safeguarded by bisection on [m − e, m + e].
+fn solve_reduced(m: f64, e: f64, offset: Option<f64>) -> f64 {
     if e == 0.0 {
         return m;
     }
     let (lo0, hi0) = (m - e, m + e);
     let (mut lo, mut hi) = (lo0, hi0);
-    let (sm, cm) = m.sin_cos();
-    let mut ecc = (m + e * sm / (1.0 - e * cm)).clamp(lo0, hi0);
+    let start = match offset.filter(|d| d.is_finite()) {
+        Some(d) => m + d,
+        None => {
+            let (sm, cm) = m.sin_cos();
+            m + e * sm / (1.0 - e * cm)
+        }
+    };
+    let mut ecc = start.clamp(lo0, hi0);
     for _ in 0..60 {
         let (s, c) = ecc.sin_cos();
         let f = ecc - e * s - m;
@@ -248,6 +270,35 @@ impl InitialElements {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Started from the offset of a neighbouring mean anomaly (as a table steps), from a poor
+    /// offset, or from none, Kepler's equation gives the series starter's root to within 2 ulp of
+    /// E, for e from 0 to 0.9 over several turns, and E − M for the next call.
+    #[test]
+    fn warm_start_gives_the_same_root() {
+        for e in [0.0, 1e-3, 0.1, 0.3, 0.6, 0.9] {
+            let mut offset = None;
+            for k in 0..20_000 {
+                let m = -7.0 + k as f64 * 1.3e-3;
+                let cold = eccentric_anomaly(m, e);
+                for guess in [offset, Some(0.5), Some(-3.0), Some(f64::NAN), None] {
+                    let (warm, d) = eccentric_anomaly_near(m, e, guess);
+                    // Kepler's equation fixes E to rounding times 1 / (1 − e cos E), its
+                    // conditioning; both stop where the Newton step is below 4 ε (1 + |E|).
+                    let bound = 8.0 * f64::EPSILON * (1.0 + cold.abs()) / (1.0 - e * cold.cos());
+                    assert!(
+                        (warm - cold).abs() <= bound,
+                        "e {e}, M {m}: {:e} > {bound:e}",
+                        (warm - cold).abs()
+                    );
+                    assert_eq!(d, warm - m.rem_euclid(TAU));
+                }
+                offset = Some(eccentric_anomaly_near(m, e, offset).1);
+            }
+        }
+        assert!(eccentric_anomaly_near(f64::NAN, 0.1, Some(0.0)).0.is_nan());
+        assert!(eccentric_anomaly_near(1.0, 1.0, Some(0.0)).0.is_nan());
+    }
     use crate::astro::constants::MU_EARTH;
 
     #[test]

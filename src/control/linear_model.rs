@@ -75,12 +75,19 @@ impl KeplerPropagator {
     /// ECI position and velocity at time t: r_P = (a(cos E − e), b sin E),
     /// v_P = n a / (1 − e cos E) (−sin E, (b/a) cos E).
     pub fn state(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        self.state_near(t, None).0
+    }
+
+    /// [`KeplerPropagator::state`] with Kepler's equation started from E − M = `offset` of a
+    /// nearby time ([`kepler::eccentric_anomaly_near`]); returns the state and E − M at t.
+    pub fn state_near(&self, t: f64, offset: Option<f64>) -> ((Vector3<f64>, Vector3<f64>), f64) {
         let o = &self.orbit.el;
-        let (s, c) = kepler::eccentric_anomaly(o.m0 + self.n * t, o.e).sin_cos();
+        let (ecc, offset) = kepler::eccentric_anomaly_near(o.m0 + self.n * t, o.e, offset);
+        let (s, c) = ecc.sin_cos();
         let k = self.n * o.a / (1.0 - o.e * c);
         let r = self.c_gp * Vector3::new(o.a * (c - o.e), self.b * s, 0.0);
         let v = self.c_gp * Vector3::new(-k * s, k * self.b / o.a * c, 0.0);
-        (r, v)
+        ((r, v), offset)
     }
 }
 
@@ -117,11 +124,17 @@ impl CartesianModel {
     /// Lorentz input vector B_ct(t) = [0; −C_HG b^× (v_c − ω_E^× r_c)] (eq. 10a), i.e. the Hill-frame
     /// acceleration per unit specific charge, with the field at the chief's Keplerian position.
     pub fn b_ct(&self, t: f64) -> Vector6<f64> {
-        let (r, v) = self.propagator.state(t);
+        self.b_ct_near(t, None).0
+    }
+
+    /// [`CartesianModel::b_ct`] with the chief's Kepler equation started from E − M = `offset` of a
+    /// nearby time; returns B_ct and E − M at t (for the next node of an [`InputTable`]).
+    pub fn b_ct_near(&self, t: f64, offset: Option<f64>) -> (Vector6<f64>, f64) {
+        let ((r, v), offset) = self.propagator.state_near(t, offset);
         let b = self.field.field(t, &r);
         let v_rel = lorentz::relative_velocity(&self.field.omega_vec(), &r, &v);
         let f_h = HillFrame::rotation(&r, &v) * lorentz::acceleration(1.0, &v_rel, &b);
-        Vector6::new(0.0, 0.0, 0.0, f_h.x, f_h.y, f_h.z)
+        (Vector6::new(0.0, 0.0, 0.0, f_h.x, f_h.y, f_h.z), offset)
     }
 }
 
@@ -182,13 +195,32 @@ impl InputTable {
         }
         let len = nodes as usize;
         let dt = (t1 - t0) / (len - 1) as f64;
-        let node = |k: usize| {
-            let b = model.b_ct(if k == len - 1 { t1 } else { t0 + k as f64 * dt });
+        // The nodes in order, Kepler's equation at each started from E − M extrapolated linearly
+        // from the two before (within about e (n Δt)² of the root: one Newton step and the check).
+        let mut offsets: [Option<f64>; 2] = [None, None];
+        let mut node = |k: usize| {
+            let guess = match offsets {
+                [Some(a), Some(b)] => Some(2.0 * b - a),
+                [_, b] => b,
+            };
+            let (b, offset) = model.b_ct_near(if k == len - 1 { t1 } else { t0 + k as f64 * dt }, guess);
+            offsets = [offsets[1], Some(offset)];
             [b[3], b[4], b[5]]
         };
-        let blocks = (0..len.div_ceil(TABLE_BLOCK))
-            .map(|j| (j * TABLE_BLOCK..((j + 1) * TABLE_BLOCK + 3).min(len)).map(node).collect())
-            .collect();
+        let mut blocks: Vec<Box<[[f64; 3]]>> = Vec::with_capacity(len.div_ceil(TABLE_BLOCK));
+        for j in 0..len.div_ceil(TABLE_BLOCK) {
+            let (first, end) = (j * TABLE_BLOCK, ((j + 1) * TABLE_BLOCK + 3).min(len));
+            let mut block = Vec::with_capacity(end - first);
+            // The nodes a block shares with the one before (3, fewer at the end) are that one's
+            // last, from its index TABLE_BLOCK on.
+            if let Some(before) = blocks.last() {
+                block.extend_from_slice(&before[TABLE_BLOCK..TABLE_BLOCK + (end - first).min(3)]);
+            }
+            for k in first + block.len()..end {
+                block.push(node(k));
+            }
+            blocks.push(block.into_boxed_slice());
+        }
         Some(Self { t0, dt, len, blocks })
     }
 
@@ -297,6 +329,33 @@ mod input_table_tests {
     /// and absent outside its interval, and a window of 1e8 s (1e8 nodes) is not tabulated.
     #[test]
     fn table_reproduces_b_ct() {
+        // Tables ending just past a block boundary (1 to 4 nodes in the last block): every node
+        // is B_ct there, in the blocks that share it too.
+        let m = paper2(0.1, 0.0);
+        for extra in 1..=4 {
+            let nodes = 2 * TABLE_BLOCK + extra;
+            let t1 = 3.0e4 + (nodes as f64 - 1.5) * InputTable::step(&m.orbit);
+            let table = InputTable::new(&m, 3.0e4, t1).expect("small enough");
+            assert_eq!(table.len(), nodes);
+            for k in
+                [TABLE_BLOCK - 1, TABLE_BLOCK, 2 * TABLE_BLOCK - 1, 2 * TABLE_BLOCK, nodes - 2, nodes - 1]
+            {
+                let t = if k == nodes - 1 { t1 } else { 3.0e4 + k as f64 * table.dt };
+                let (f, b) = (table.get(t).unwrap(), m.b_ct(t));
+                assert!(
+                    (0..3).all(|j| (f[j] - b[3 + j]).abs() <= 1e-13 * b.norm()),
+                    "{nodes} nodes, node {k}"
+                );
+            }
+            for j in 1..table.blocks.len() {
+                let (before, block) = (&table.blocks[j - 1], &table.blocks[j]);
+                assert_eq!(
+                    &before[TABLE_BLOCK..],
+                    &block[..before.len() - TABLE_BLOCK],
+                    "{nodes} nodes, block {j}"
+                );
+            }
+        }
         for (e, i, bound) in [(0.1, 0.0, 5e-13), (0.0, 0.0, 5e-13), (0.1, 1.2, 5e-12), (0.3, 0.7, 5e-12)] {
             let m = paper2(e, i);
             let (t0, t1) = (3.0e4, 3.0e4 + 10.0 * m.orbit.period());
