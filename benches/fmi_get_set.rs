@@ -1,6 +1,8 @@
-//! The cost of the FMI 2.0 C ABI in the closed loop (a benchmark, not a test): the exchange the
-//! Rust master (examples/cosim) makes at every communication point, through the symbols of the
-//! built shared library loaded with `libloading`, as an importer loads the binary inside an FMU.
+//! The cost of the FMI 2.0 C ABI in the closed loop (a benchmark, not a test): a closed-loop
+//! exchange with every value read and written at every communication point, through the symbols
+//! of the built shared library loaded with `libloading`, as an importer loads the binary inside an
+//! FMU. (The Rust master, `master/src/cosim`, makes 7 calls per point, 5 get/set and the 2
+//! DoSteps: it reads J once at the end and the impulse counters only around an impulse.)
 //!
 //! Per step: fmi2GetReal of the plant's 18 measured outputs (rho, rhodot, r_c, v_c, r_d, v_d),
 //! fmi2SetReal of the controller's 18 inputs, fmi2GetReal of its 12 outputs (q_m,

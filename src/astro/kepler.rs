@@ -58,8 +58,8 @@ pub fn eccentric_anomaly(mean_anomaly: f64, e: f64) -> f64 {
 /// [`eccentric_anomaly`] with Newton started from E0 = M + `offset` when one is given: E − M of a
 /// nearby mean anomaly (it changes by at most e ΔM), e.g. extrapolated from a table's previous
 /// nodes, saves the starter's sin/cos and an iteration. The same bracket and stopping rule, so
-/// the same root to its rounding, ε (1 + |E|) / (1 − e cos E). Returns E and E − M (M reduced to [0, 2π), the offset for the next
-/// call).
+/// the same root to its rounding, ε (1 + |E|) / (1 − e cos E). Returns E and E − M (M reduced
+/// to [0, 2π)), the offset for the next call.
 pub fn eccentric_anomaly_near(mean_anomaly: f64, e: f64, offset: Option<f64>) -> (f64, f64) {
     if !(mean_anomaly.is_finite() && (0.0..1.0).contains(&e)) {
         return (f64::NAN, f64::NAN);
@@ -270,10 +270,12 @@ impl InitialElements {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::astro::constants::MU_EARTH;
 
     /// Started from the offset of a neighbouring mean anomaly (as a table steps), from a poor
-    /// offset, or from none, Kepler's equation gives the series starter's root to within 2 ulp of
-    /// E, for e from 0 to 0.9 over several turns, and E − M for the next call.
+    /// offset, a NaN one or none, Kepler's equation gives the series starter's root to its
+    /// rounding times the conditioning 1 / (1 − e cos E), for e from 0 to 0.9 over several turns,
+    /// and E − M for the next call.
     #[test]
     fn warm_start_gives_the_same_root() {
         for e in [0.0, 1e-3, 0.1, 0.3, 0.6, 0.9] {
@@ -299,7 +301,6 @@ mod tests {
         assert!(eccentric_anomaly_near(f64::NAN, 0.1, Some(0.0)).0.is_nan());
         assert!(eccentric_anomaly_near(1.0, 1.0, Some(0.0)).0.is_nan());
     }
-    use crate::astro::constants::MU_EARTH;
 
     #[test]
     fn kepler_equation_residual_is_tiny_for_all_eccentricities() {

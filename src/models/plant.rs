@@ -315,11 +315,13 @@ impl PlantModel {
         }
     }
 
-    /// |r| − R_e of the output position in column `col` (R_C or R_D): computed when read, as few
-    /// masters read it (the step checks the impact on the state itself).
-    fn altitude(&self, col: usize) -> f64 {
-        let r_e = self.plant.as_ref().map_or(0.0, |p| p.forces.gravity.r_e);
-        self.out.measured.column(col).norm() - r_e
+    /// |r_c| − R_e and |r_d| − R_e (the event indicators and the altitude outputs, computed when
+    /// read: few masters read them, and the step tests the impact on squares); None before
+    /// initialization.
+    fn altitudes(&self) -> Option<[f64; 2]> {
+        let p = self.plant.as_ref()?;
+        let r_e = p.forces.gravity.r_e;
+        Some([p.chief().0.norm() - r_e, p.deputy().0.norm() - r_e])
     }
 
     fn plant(&self) -> Result<&Plant, ModelError> {
@@ -398,8 +400,8 @@ fn table() -> Vec<Variable<PlantModel>> {
         .real("dv_total", "m/s", "Sum of the magnitudes of the impulses applied so far (each impulse_scale times the commanded dv)", Output, |m, _| m.plant.as_ref().map_or(0.0, |p| p.dv_total), None)
         .discrete(1)
         .integer("impulses_applied", "Number of impulses applied so far", Output, None, None, |m| m.plant.as_ref().map_or(0, |p| p.impulses_applied), None)
-        .real("altitude_chief", "m", "Chief distance above the sphere of radius R_e, |r_c| - R_e (event indicator: impact at 0)", Output, |m, _| m.altitude(R_C), None)
-        .real("altitude_deputy", "m", "Deputy distance above the sphere of radius R_e, |r_d| - R_e (event indicator: impact at 0)", Output, |m, _| m.altitude(R_D), None)
+        .real("altitude_chief", "m", "Chief distance above the sphere of radius R_e, |r_c| - R_e (event indicator: impact at 0)", Output, |m, _| m.altitudes().map_or(0.0, |a| a[0]), None)
+        .real("altitude_deputy", "m", "Deputy distance above the sphere of radius R_e, |r_d| - R_e (event indicator: impact at 0)", Output, |m, _| m.altitudes().map_or(0.0, |a| a[1]), None)
         .real_vec3("rho_eci", "m", "Deputy position relative to the chief, ECI (continuous state, eq. 7)", Local, false, |m, k| m.plant.as_ref().map_or(0.0, |p| p.x[6 + k]), None)
         .nominal(3, 1e3)
         .real_vec3("rhodot_eci", "m/s", "Deputy velocity relative to the chief, ECI (continuous state)", Local, false, |m, k| m.plant.as_ref().map_or(0.0, |p| p.x[9 + k]), None)
@@ -549,10 +551,7 @@ impl Model for PlantModel {
 
     /// |r_c| - R_e and |r_d| - R_e.
     fn event_indicators(&self, z: &mut [f64]) -> Result<(), ModelError> {
-        let p = self.plant()?;
-        let r_e = p.forces.gravity.r_e;
-        z[0] = p.chief().0.norm() - r_e;
-        z[1] = p.deputy().0.norm() - r_e;
+        z[..2].copy_from_slice(&self.altitudes().ok_or("plant not initialized")?);
         Ok(())
     }
 
